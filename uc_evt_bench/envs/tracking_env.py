@@ -1,0 +1,224 @@
+"""The UC-EVT environment: it runs the world and the task in a fixed order (move → observe → reward → end)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from uc_evt_bench.task import reward as rules
+from uc_evt_bench.task.instructions import InstructionSpace, load_instructions
+from uc_evt_bench.task.schedule import make_schedule
+from uc_evt_bench.world.camera import FAR_M
+from uc_evt_bench.world.categories import PALETTE
+from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
+from uc_evt_bench.world.world import World
+
+LINEAR_SCALE_MPS = 1.0  # action[0] = 1 drives forward at 100 cm/s
+ANGULAR_SCALE_DPS = 30.0  # action[1] = 1 turns right at 30 deg/s
+DT_S = 0.1  # control period: 10 Hz, the authors' 10-FPS time dilation
+DEFAULT_TARGET_SPEED_MPS = (0.5, 1.0)  # drawn per episode unless fixed
+DISTRACTOR_SPEED_MPS = (0.5, 1.2)
+
+
+class UCEVTEnv(gym.Env):
+    """User-Centric Embodied Visual Tracking: follow a walking person where a changing instruction says.
+
+    ## Description
+    A wheeled tracker with a first-person camera (1 m high, 90° horizontal
+    field of view) follows a walking person through a PyBullet scene. A
+    natural-language instruction says where the person should appear in the
+    view: a horizontal distance rho* [cm] and a bearing theta* [deg], negative
+    meaning left of the image centre (the paper's Table 4). The instruction
+    switches ``n_switches`` times during the episode. Other pedestrians walk
+    their own routes, occluding and crossing the target. The tracker is a
+    disc of radius 0.3 m driven kinematically at 10 Hz; walls, furniture and
+    people block it.
+
+    ## Instruction space
+    ``InstructionSpace``: the texts of the instruction table (default: the 42
+    of Table 4, ``envs_assets/instructions/table4.json``). It samples a text,
+    checks membership, and reproduces under a seed. Absolute instructions set
+    (rho*, theta*); relative ones change the goal in force by (Δrho, Δtheta),
+    kept within rho* ∈ [200, 600] cm, theta* ∈ [-25°, 25°].
+
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``: ``[0]`` linear velocity × 100 cm/s (forward
+    positive), ``[1]`` angular velocity × 30 °/s (positive turns right).
+    Values outside [-1, 1] are clipped; a NaN or a wrongly shaped action
+    raises ``ValueError``.
+
+    ## Observation space
+    ``Dict`` with
+    - ``"mask"``: ``Box(0, 255, (S, S, 3), uint8)``, the text-conditioned
+      segmentation mask: target pixels exactly (255, 255, 255); other people,
+      obstacles, walls and vehicles each a fixed non-white colour
+      (``uc_evt_bench.world.categories.PALETTE``); floor and sky (0, 0, 0).
+    - ``"instruction"``: the instruction in force (a text of the space).
+    - ``"rgb"`` (if ``rgb=True``): ``Box(0, 255, (S, S, 3), uint8)``.
+    - ``"depth"`` (if ``depth=True``): ``Box(0, 40, (S, S, 1), float32)``, metres along the optical axis.
+    ``S`` is ``obs_size`` (default 64).
+
+    ## Reward
+    ``r = 1 - |rho - rho*| / 750 - |theta - theta*| / theta_max`` from the ground
+    truth, not clipped; rho is the horizontal distance [cm] and theta the
+    bearing of the target relative to the tracker's heading [deg];
+    ``theta_max_deg`` defaults to the paper's 90 (the authors' code uses 45).
+    The reward of a step uses the goal in force when the action was chosen;
+    on a switch step the new goal applies from the next step.
+
+    ## Starting state
+    Layout, colours and lighting are drawn per episode when ``randomise`` is
+    on, else fixed by ``layout_seed``. The tracker stands at a random free
+    spot with the target 250–450 cm away within ±25° of its heading, in line
+    of sight; distractors start at least 2 m from the tracker. Appearances
+    are drawn without replacement from the 18 humanoid variants. The target's
+    nominal speed is ``target_speed_mps`` (drawn in [0.5, 1.0] m/s if None);
+    its actual speed varies ×0.8–1.2 in segments of 2–6 s, with pauses.
+
+    ## Episode end
+    - terminated, ``end_reason="lost"``: the target has not been visible for
+      more than 50 consecutive steps (visible = target pixels in the mask,
+      |theta| ≤ 45° and rho ≤ 750 cm);
+    - terminated, ``end_reason="collision"``: rho < 100 cm with |theta| ≤ 45°;
+    - truncated, ``end_reason="max_steps"``: after ``max_steps`` (500) steps.
+
+    ``info`` every step: ``rho``, ``theta``, ``goal_rho``, ``goal_theta`` (the
+    goal of the returned instruction), ``target_bbox`` (normalised cx, cy, w, h
+    from the mask, or None), ``target_visible``, ``lost_steps``,
+    ``instruction_switched``, ``end_reason`` (None while running), ``step``.
+    ``reset`` adds ``schedule``: ``[(step, text, rho*, theta*), ...]``.
+
+    ## Arguments
+    ``scene`` (name in ``envs_assets/scenes`` or a ``SceneSpec``), ``obs_size``,
+    ``rgb``, ``depth``, ``render_mode`` (None or "rgb_array"), ``instructions``
+    (a table path or rows), ``n_switches`` (0–4 in the paper; default 4),
+    ``relative_share`` (chance that a switch is relative; default 0, the
+    paper's protocol), ``distractors`` (None: the scene's count),
+    ``target_speed_mps``, ``randomise`` (None: the scene's default),
+    ``layout_seed``, ``theta_max_deg``, ``max_steps``. Unknown arguments raise.
+
+    ## Registered ids
+    ``UCEVT-FlexibleRoom-v0`` (train). See ``uc_evt_bench.registry.SCENES``.
+
+    ## Version history
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, scene: str | SceneSpec = "flexible_room", obs_size: int = 64, rgb: bool = False,
+                 depth: bool = False, render_mode: str | None = None, instructions: str | Path | Sequence[dict] | None = None,
+                 n_switches: int = 4, relative_share: float = 0.0, distractors: int | None = None,
+                 target_speed_mps: float | None = None, randomise: bool | None = None, layout_seed: int = 0,
+                 theta_max_deg: float = rules.THETA_MAX_DEG, max_steps: int = 500):
+        self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
+        spec = scene if isinstance(scene, SceneSpec) else SceneSpec.load(SCENES_DIR / f"{scene}.json")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not (isinstance(obs_size, int) and 16 <= obs_size <= 1024):
+            raise ValueError(f"obs_size must be an int in [16, 1024] pixels, got {obs_size!r}")
+        if not (isinstance(n_switches, int) and 0 <= n_switches < max_steps):
+            raise ValueError(f"n_switches must be an int in [0, max_steps), got {n_switches!r}")
+        if not 0.0 <= relative_share <= 1.0:
+            raise ValueError(f"relative_share must be in [0, 1], got {relative_share!r}")
+        if target_speed_mps is not None and not 0.0 <= target_speed_mps <= 5.0:
+            raise ValueError(f"target_speed_mps must be in [0, 5] m/s or None, got {target_speed_mps!r}")
+        self.spec_scene, self.render_mode = spec, render_mode
+        self.obs_size, self.n_switches, self.relative_share = obs_size, n_switches, relative_share
+        self.distractors = spec.distractors if distractors is None else int(distractors)
+        self.target_speed_mps, self.layout_seed = target_speed_mps, layout_seed
+        self.randomise = spec.randomise_by_default if randomise is None else bool(randomise)
+        self.theta_max_deg, self.max_steps = float(theta_max_deg), int(max_steps)
+        self.with_rgb, self.with_depth = rgb, depth
+
+        self.instruction_space = InstructionSpace(load_instructions(instructions))
+        obs = {"mask": spaces.Box(0, 255, (obs_size, obs_size, 3), np.uint8), "instruction": self.instruction_space}
+        if rgb:
+            obs["rgb"] = spaces.Box(0, 255, (obs_size, obs_size, 3), np.uint8)
+        if depth:
+            obs["depth"] = spaces.Box(0.0, FAR_M, (obs_size, obs_size, 1), np.float32)
+        self.observation_space = spaces.Dict(obs)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.world = World(spec, obs_size, DT_S)
+        self._frame = None
+
+    # -- gymnasium API -------------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        layout_rng = rng if self.randomise else np.random.default_rng(self.layout_seed)
+        speed = self.target_speed_mps if self.target_speed_mps is not None else float(rng.uniform(*DEFAULT_TARGET_SPEED_MPS))
+        self.world.reset(rng, layout_rng, self.distractors, speed, DISTRACTOR_SPEED_MPS)
+        self.schedule = make_schedule(rng, self.instruction_space.instructions, self.n_switches, self.relative_share,
+                                      self.max_steps)
+        self._next_switch, self._current = 1, self.schedule[0]
+        self.steps, self.lost_steps = 0, 0
+        obs, info = self._observe(switched=True, end_reason=None)
+        info["schedule"] = [(s.step, s.instruction.text, s.goal.rho_cm, s.goal.theta_deg) for s in self.schedule]
+        info["target_speed_mps"] = speed
+        return obs, info
+
+    def step(self, action):
+        linear, angular = self._check_action(action)
+        goal = self._current.goal
+        self.world.step(linear * LINEAR_SCALE_MPS, angular * ANGULAR_SCALE_DPS, self.np_random)
+        self.steps += 1
+        switched = self._next_switch < len(self.schedule) and self.schedule[self._next_switch].step == self.steps
+        if switched:
+            self._current = self.schedule[self._next_switch]
+            self._next_switch += 1
+        rho, theta = self.world.target_polar()
+        reward = rules.tracking_reward(rho, theta, goal.rho_cm, goal.theta_deg, rules.RHO_MAX_CM, self.theta_max_deg)
+        self._frame = self.world.render()
+        visible = rules.target_visible(self._frame.target_pixels, rho, theta)
+        self.lost_steps = 0 if visible else self.lost_steps + 1
+        end_reason = ("lost" if rules.lost(self.lost_steps) else "collision" if rules.collided(rho, theta)
+                      else "max_steps" if self.steps >= self.max_steps else None)
+        obs, info = self._observe(switched, end_reason, rho, theta, visible)
+        return obs, reward, end_reason in ("lost", "collision"), end_reason == "max_steps", info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from uc_evt_bench.envs.picture import env_picture  # drawing is only needed for people watching
+
+        return env_picture(self)
+
+    def close(self):
+        self.world.close()
+
+    # -- helpers ---------------------------------------------------------------------------------------------------
+    def _observe(self, switched: bool, end_reason, rho=None, theta=None, visible=None):
+        if rho is None:
+            rho, theta = self.world.target_polar()
+            self._frame = self.world.render()
+            visible = rules.target_visible(self._frame.target_pixels, rho, theta)
+        frame = self._frame
+        obs = {"mask": PALETTE[frame.cats], "instruction": self._current.instruction.text}
+        if self.with_rgb:
+            obs["rgb"] = np.ascontiguousarray(frame.rgb)
+        if self.with_depth:
+            obs["depth"] = frame.depth[:, :, None].copy()
+        goal = self._current.goal
+        info = {"rho": rho, "theta": theta, "goal_rho": goal.rho_cm, "goal_theta": goal.theta_deg,
+                "target_bbox": frame.target_bbox, "target_visible": visible, "lost_steps": self.lost_steps,
+                "instruction_switched": switched, "end_reason": end_reason, "step": self.steps}
+        return obs, info
+
+    @staticmethod
+    def _check_action(action) -> tuple[float, float]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ValueError("action must be 2 finite numbers in [-1, 1]: [linear × 100 cm/s forward, "
+                             f"angular × 30 deg/s right]; got {action!r}")
+        return float(min(max(a[0], -1.0), 1.0)), float(min(max(a[1], -1.0), 1.0))
+
+    def __getstate__(self):
+        return self._init_kwargs
+
+    def __setstate__(self, state):
+        self.__init__(**state)

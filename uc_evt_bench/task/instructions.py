@@ -1,0 +1,95 @@
+"""Instructions as data (the paper's Table 4 by default) and the seeded instruction space."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from gymnasium.spaces import Space
+
+from uc_evt_bench.assets import ASSETS
+from uc_evt_bench.task.goals import Goal, shifted
+
+TABLE4_PATH = ASSETS / "instructions" / "table4.json"
+
+
+@dataclass(frozen=True)
+class Instruction:
+    """One instruction text and the goal it sets: absolute (rho*, theta*) or relative (d_rho, d_theta)."""
+
+    text: str
+    kind: str  # "absolute" or "relative"
+    rho_cm: float = 0.0  # absolute: the goal; relative: the change
+    theta_deg: float = 0.0
+
+    def apply(self, current: Goal) -> Goal:
+        """The goal after this instruction, given the goal in force."""
+        if self.kind == "absolute":
+            return Goal(self.rho_cm, self.theta_deg)
+        return shifted(current, self.rho_cm, self.theta_deg)
+
+
+def load_instructions(source: str | Path | Sequence[dict] | None = None) -> tuple[Instruction, ...]:
+    """Instructions from a JSON file like ``envs_assets/instructions/table4.json`` or a list of rows.
+
+    A row is ``{"text", "kind": "absolute", "rho_cm", "theta_deg"}`` or
+    ``{"text", "kind": "relative", "d_rho_cm", "d_theta_deg"}``.
+    """
+    if source is None or isinstance(source, (str, Path)):
+        rows = json.loads(Path(source or TABLE4_PATH).read_text())["instructions"]
+    else:
+        rows = list(source)
+    out = []
+    for k, row in enumerate(rows):
+        try:
+            kind = row["kind"]
+            if kind == "absolute":
+                out.append(Instruction(str(row["text"]), kind, float(row["rho_cm"]), float(row["theta_deg"])))
+            elif kind == "relative":
+                out.append(Instruction(str(row["text"]), kind, float(row["d_rho_cm"]), float(row["d_theta_deg"])))
+            else:
+                raise KeyError("kind")
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"instruction row {k} must be {{'text', 'kind': 'absolute', 'rho_cm', 'theta_deg'}} or "
+                             f"{{'text', 'kind': 'relative', 'd_rho_cm', 'd_theta_deg'}}, got {row!r}") from None
+    if not out:
+        raise ValueError("the instruction table is empty")
+    if len({i.text for i in out}) != len(out):
+        raise ValueError("instruction texts must be unique")
+    return tuple(out)
+
+
+class InstructionSpace(Space[str]):
+    """The instruction texts of a table: samples, checks membership and reproduces under a seed.
+
+    Like Minigrid's ``MissionSpace``, a sample is one of the table's texts.
+    """
+
+    def __init__(self, instructions: Sequence[Instruction], seed: int | np.random.Generator | None = None):
+        self.instructions = tuple(instructions)
+        self._by_text = {i.text: i for i in self.instructions}
+        super().__init__(dtype=str, seed=seed)
+
+    def sample(self, mask: Any = None, probability: Any = None) -> str:
+        if mask is not None or probability is not None:
+            raise NotImplementedError("InstructionSpace.sample takes no mask or probability")
+        return self.instructions[int(self.np_random.integers(len(self.instructions)))].text
+
+    def contains(self, x: Any) -> bool:
+        return isinstance(x, str) and x in self._by_text
+
+    def lookup(self, text: str) -> Instruction:
+        return self._by_text[text]
+
+    @property
+    def is_np_flattenable(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return f"InstructionSpace({len(self.instructions)} instructions)"
+
+    def __eq__(self, other: Any) -> bool:
+        return isinstance(other, InstructionSpace) and self.instructions == other.instructions

@@ -1,0 +1,54 @@
+"""The tracker: a wheeled base driven kinematically (unicycle model) that obstacles and people block."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uc_evt_bench.world.navigation import OccupancyGrid
+
+TRACKER_RADIUS_M = 0.3  # footprint of the base
+PERSON_RADIUS_M = 0.25  # footprint of a person, for blocking
+
+
+@dataclass
+class Tracker:
+    """Pose of the base: position [m] and heading [rad], counter-clockwise from +x."""
+
+    x: float
+    y: float
+    yaw: float
+
+    def drive(self, linear_mps: float, right_turn_dps: float, dt: float, grid: OccupancyGrid, blocked: np.ndarray,
+              people_xy: np.ndarray) -> bool:
+        """Turn, then move forward by ``linear_mps·dt`` unless blocked; slides along a blocking wall.
+
+        Returns True when the full move was blocked in some direction.
+        """
+        self.yaw = (self.yaw - math.radians(right_turn_dps) * dt + math.pi) % (2 * math.pi) - math.pi
+        dx, dy = linear_mps * dt * math.cos(self.yaw), linear_mps * dt * math.sin(self.yaw)
+        if dx == 0.0 and dy == 0.0:
+            return False
+        for mx, my in ((dx, dy), (dx, 0.0), (0.0, dy)):
+            if self._free(self.x + mx, self.y + my, grid, blocked, people_xy):
+                self.x += mx
+                self.y += my
+                return (mx, my) != (dx, dy)
+        return True
+
+    def _free(self, x, y, grid: OccupancyGrid, blocked, people_xy) -> bool:
+        i, j = grid.cell(x, y)
+        if not grid.inside(i, j) or blocked[i, j]:
+            return False
+        ci, cj = grid.cell(self.x, self.y)
+        if grid.inside(ci, cj) and abs(grid.height_m[i, j] - grid.height_m[ci, cj]) > grid.max_step_m:
+            return False
+        if len(people_xy):
+            d2 = (people_xy[:, 0] - x) ** 2 + (people_xy[:, 1] - y) ** 2
+            now = (people_xy[:, 0] - self.x) ** 2 + (people_xy[:, 1] - self.y) ** 2
+            # A person may walk into the base; the base may always back away from one.
+            if np.any((d2 < (TRACKER_RADIUS_M + PERSON_RADIUS_M) ** 2) & (d2 < now)):
+                return False
+        return True
