@@ -18,10 +18,12 @@ import math
 
 CAMERA_HEIGHT_M = 1.0
 CAMERA_HFOV_DEG = 90.0
-# The reference person the geometry assumes: the mean of the 18 humanoid
-# variants (envs_assets/humanoids.json), standing upright.
+# The reference person the geometry assumes: about the mean height of the 18
+# humanoid variants (envs_assets/humanoids.json, 1.74 m); the width is the
+# median mask-box width while following a walking person (mostly seen from
+# behind, arms swinging), measured by scripts/calibrate_geometry.py.
 PERSON_HEIGHT_M = 1.75
-PERSON_WIDTH_M = 0.42
+PERSON_WIDTH_M = 0.53
 
 _FOCAL = 0.5 / math.tan(math.radians(CAMERA_HFOV_DEG) / 2.0)  # normalised focal length
 

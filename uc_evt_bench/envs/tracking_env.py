@@ -211,8 +211,11 @@ class UCEVTEnv(gym.Env):
 
     @staticmethod
     def _check_action(action) -> tuple[float, float]:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,) or not np.all(np.isfinite(a)):
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            a = None
+        if a is None or a.shape != (2,) or not np.all(np.isfinite(a)):
             raise ValueError("action must be 2 finite numbers in [-1, 1]: [linear × 100 cm/s forward, "
                              f"angular × 30 deg/s right]; got {action!r}")
         return float(min(max(a[0], -1.0), 1.0)), float(min(max(a[1], -1.0), 1.0))

@@ -1,0 +1,124 @@
+"""Episode end, the info contract, actions and arguments, on the real FlexibleRoom scene."""
+
+import math
+
+import numpy as np
+import pytest
+
+from uc_evt_bench.task.reward import tracking_reward
+
+STILL = np.zeros(2, np.float32)
+
+
+def _freeze_target(env, rho_cm=None, theta_deg=None):
+    """Stand the target still at (rho, theta) from the tracker, or where it starts (in sight) if not given."""
+    world = env.unwrapped.world
+    t, w = world.tracker, world.target.walker
+    if rho_cm is not None:
+        bearing = t.yaw - math.radians(theta_deg)
+        w.x, w.y = t.x + rho_cm / 100 * math.cos(bearing), t.y + rho_cm / 100 * math.sin(bearing)
+    w.path, w.pause_left_s = [], 1e9
+
+
+def test_lost_for_51_steps_terminates(make_env):
+    env = make_env(distractors=0)
+    env.reset(seed=0)
+    _freeze_target(env, 300, 180)  # right behind the tracker
+    for k in range(1, 51):
+        _, _, term, trunc, info = env.step(STILL)
+        assert info["lost_steps"] == k and not info["target_visible"] and not (term or trunc)
+    _, _, term, trunc, info = env.step(STILL)
+    assert term and not trunc and info["end_reason"] == "lost" and info["lost_steps"] == 51
+
+
+def test_500_steps_truncate(make_env):
+    env = make_env(distractors=0, n_switches=0)
+    env.reset(seed=1)
+    _freeze_target(env)
+    for k in range(1, 500):
+        _, _, term, trunc, info = env.step(STILL)
+        assert not (term or trunc) and info["end_reason"] is None
+    _, _, term, trunc, info = env.step(STILL)
+    assert trunc and not term and info["end_reason"] == "max_steps" and info["step"] == 500
+
+
+def test_running_into_the_target_terminates(make_env):
+    env = make_env(distractors=0)
+    env.reset(seed=2)
+    _freeze_target(env, 90, 5)
+    _, _, term, _, info = env.step(STILL)
+    assert term and info["end_reason"] == "collision"
+
+
+def test_step_reward_uses_the_ground_truth_and_the_goal_in_force(make_env):
+    env = make_env(distractors=0, n_switches=0)
+    _, info = env.reset(seed=4)
+    _freeze_target(env, 500, 10)
+    _, reward, _, _, after = env.step(STILL)
+    assert after["rho"] == pytest.approx(500) and after["theta"] == pytest.approx(10)
+    assert reward == pytest.approx(tracking_reward(500, 10, info["goal_rho"], info["goal_theta"]))
+
+
+def test_info_has_the_contract_keys_and_switches_follow_the_schedule(make_env):
+    env = make_env()
+    obs, info = env.reset(seed=11)
+    schedule = info["schedule"]
+    assert len(schedule) == 5 and schedule[0][1] == obs["instruction"]
+    switched_at = []
+    for _ in range(500):
+        obs, _, term, trunc, info = env.step(np.array([0.0, 1.0], np.float32))
+        assert {"rho", "theta", "goal_rho", "goal_theta", "target_bbox", "target_visible", "lost_steps",
+                "instruction_switched", "end_reason"} <= set(info)
+        if info["instruction_switched"]:
+            switched_at.append(info["step"])
+            assert obs["instruction"] == schedule[len(switched_at)][1]
+            assert (info["goal_rho"], info["goal_theta"]) == schedule[len(switched_at)][2:]
+        if term or trunc:
+            break
+    assert switched_at == [s for s, *_ in schedule[1:] if s <= info["step"]]
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.1, 0.2, 0.3], "forward"])
+def test_bad_actions_state_the_contract(make_env, bad):
+    env = make_env()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be 2 finite numbers"):
+        env.unwrapped.step(bad)
+
+
+def test_out_of_range_actions_are_clipped(make_env):
+    a, b = make_env(), make_env()
+    a.reset(seed=3)
+    b.reset(seed=3)
+    for _ in range(5):
+        info_a = a.step(np.array([7.0, -9.0]))[4]
+        info_b = b.step(np.array([1.0, -1.0]))[4]
+    assert info_a["rho"] == info_b["rho"] and info_a["theta"] == info_b["theta"]
+
+
+def test_unknown_and_bad_arguments_raise(make_env):
+    with pytest.raises(TypeError, match="colour_scheme"):
+        make_env(colour_scheme="dark")
+    with pytest.raises(ValueError, match="obs_size"):
+        make_env(obs_size=3)
+    with pytest.raises(ValueError, match="render_mode"):
+        make_env(render_mode="ansi")
+
+
+def test_picture_shows_three_panels(make_env):
+    env = make_env(render_mode="rgb_array")
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (296, 768, 3) and img.dtype == np.uint8
+    assert img[:256, 256:512].max() == 255  # the mask panel shows the white target
+
+
+def test_fixed_layout_when_randomisation_is_off(make_env):
+    a, b = make_env(randomise=False), make_env(randomise=False)
+    a.reset(seed=1)
+    b.reset(seed=2)
+    pieces = lambda env: env.unwrapped.world.scene.pieces  # noqa: E731
+    assert pieces(a) == pieces(b)
+    c = make_env(randomise=False, layout_seed=5)
+    c.reset(seed=1)
+    assert pieces(c) != pieces(a)
