@@ -27,8 +27,14 @@ class AlignerConfig:
 
     goal_range: GoalRange = field(default_factory=GoalRange)  # goal space and Table 4 step sizes
     iou_threshold: float = 0.5  # eq. 3: G_retr replaces G* when IoU <= this
-    correct_min_similarity: float = 0.9  # a neighbour this similar (cosine) may correct G*; less similar ones are not evidence
-    fallback_min_similarity: float = 0.8  # when the backend finds no directive, a neighbour this similar decides
+    # A neighbour at least this similar (cosine) may correct G*; None: the
+    # backend's own (0.97 for the embedded parser, 0.85 for language models).
+    # MiniLM puts antonyms close ("keep ... left" vs "... right": 0.95), and a
+    # neighbour at 0.94 was measured to disagree with a correct parse, so the
+    # parser, whose boxes are physical by construction, yields only to
+    # near-duplicates; a language model's free-form box is corrected sooner.
+    correct_min_similarity: float | None = None
+    fallback_min_similarity: float = 0.85  # when the backend finds no directive, a neighbour this similar decides
     max_chars: int = 500  # longer instructions are refused, not truncated [characters]
     default_category: str = "person"  # the benchmark's target when the instruction names none
 
@@ -48,6 +54,7 @@ class EmbeddedBackend:
 
     name = "embedded"
     source = "parser"
+    correct_min_similarity = 0.97
 
     def __init__(self, goal_range: GoalRange = GoalRange()):
         self.goal_range = goal_range
@@ -65,6 +72,7 @@ class _ChatBackend:
     """Wraps a chat model (``complete``) into a backend: prompt, answer parsing, G* = G + dG."""
 
     source = "llm"
+    correct_min_similarity = 0.85
 
     def __init__(self, chat, goal_range: GoalRange):
         self.chat, self.goal_range, self.name = chat, goal_range, chat.name
@@ -130,6 +138,8 @@ class SemanticSpatialGoalAligner:
             raise ValueError(f"unknown backend {backend!r}; choose one of {sorted(_BACKENDS)}")
         self.config = config
         self.backend = _BACKENDS[backend](config.goal_range, backend_kwargs)
+        own = config.correct_min_similarity
+        self._correct_min_similarity = own if own is not None else self.backend.correct_min_similarity
         if memory_bank is None or isinstance(memory_bank, MemoryBank):
             self.memory = memory_bank
         else:
@@ -168,7 +178,7 @@ class SemanticSpatialGoalAligner:
                 if goal is None and sim >= self.config.fallback_min_similarity:
                     goal, source = retrieved, "retrieval"
                     reason = f"no directive parsed; memory entry {entry.text!r} (cos {sim:.2f}) used"
-                elif goal is not None and sim >= self.config.correct_min_similarity:
+                elif goal is not None and sim >= self._correct_min_similarity:
                     goal, iou, replaced = correct(goal, retrieved, self.config.iou_threshold)
                     if replaced:
                         source = "retrieval"

@@ -104,7 +104,7 @@ _RHO_RULES = [
     (r"\bsmaller (?:in|on) " + _ART + r"(?:frame|image|view|screen|picture|shot)\b|"
      r"\b(?:appear|appears|look|looks|make \w+) smaller\b", "relative", +1),
     (r"\b(?:as close as (?:possible|you can)|closest|nearest|up close|close up|close by|close range|short range|"
-     r"short distance|nearby|close|near)\b", "absolute", -1),
+     r"short distance|nearby|closely|close|near)\b", "absolute", -1),
     (r"\b(?:as far as (?:possible|you can)|furthest|far away|far off|far distance|long distance|long range|"
      r"in the distance|at a distance|a long way|distant|far)\b", "absolute", +1),
     (r"\baway\b", "relative", +1),
