@@ -19,7 +19,7 @@ def env_picture(env) -> np.ndarray:
     world = env.world
     frame = world.render(PANEL)
     rgb = cv2.cvtColor(np.ascontiguousarray(frame.rgb), cv2.COLOR_RGB2BGR)
-    mask = cv2.cvtColor(PALETTE[frame.cats], cv2.COLOR_RGB2BGR)
+    mask = cv2.cvtColor(frame.mask, cv2.COLOR_RGB2BGR)
     goal = env._current.goal
     _draw_box(mask, clip_bbox(polar_to_bbox(goal.rho_cm, goal.theta_deg)), GOAL_BGR)
     if frame.target_bbox:

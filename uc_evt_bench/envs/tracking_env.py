@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -13,7 +14,6 @@ from uc_evt_bench.task import reward as rules
 from uc_evt_bench.task.instructions import InstructionSpace, load_instructions
 from uc_evt_bench.task.schedule import make_schedule
 from uc_evt_bench.world.camera import FAR_M
-from uc_evt_bench.world.categories import PALETTE
 from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
 from uc_evt_bench.world.world import World
 
@@ -198,7 +198,7 @@ class UCEVTEnv(gym.Env):
             self._frame = self.world.render()
             visible = rules.target_visible(self._frame.target_pixels, rho, theta)
         frame = self._frame
-        obs = {"mask": PALETTE[frame.cats], "instruction": self._current.instruction.text}
+        obs = {"mask": frame.mask, "instruction": self._current.instruction.text}
         if self.with_rgb:
             obs["rgb"] = np.ascontiguousarray(frame.rgb)
         if self.with_depth:
@@ -211,11 +211,14 @@ class UCEVTEnv(gym.Env):
 
     @staticmethod
     def _check_action(action) -> tuple[float, float]:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            a = None
-        if a is None or a.shape != (2,) or not np.all(np.isfinite(a)):
+        if isinstance(action, np.ndarray) and action.shape == (2,) and action.dtype.kind == "f":  # the common case, without conversions
+            a = action
+        else:
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = None
+        if a is None or a.shape != (2,) or not (math.isfinite(a[0]) and math.isfinite(a[1])):
             raise ValueError("action must be 2 finite numbers in [-1, 1]: [linear × 100 cm/s forward, "
                              f"angular × 30 deg/s right]; got {action!r}")
         return float(min(max(a[0], -1.0), 1.0)), float(min(max(a[1], -1.0), 1.0))

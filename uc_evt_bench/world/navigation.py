@@ -40,9 +40,10 @@ class OccupancyGrid:
         return 0 <= i < self.blocked.shape[0] and 0 <= j < self.blocked.shape[1]
 
     def ground(self, x: float, y: float) -> float:
-        i, j = self.cell(x, y)
-        i = min(max(i, 0), self.blocked.shape[0] - 1)
-        j = min(max(j, 0), self.blocked.shape[1] - 1)
+        """Ground height [m] under (x, y); points outside the grid take the nearest edge cell."""
+        nx, ny = self.blocked.shape
+        i = min(max(int((x - self.origin_m[0]) / self.resolution_m), 0), nx - 1)
+        j = min(max(int((y - self.origin_m[1]) / self.resolution_m), 0), ny - 1)
         return float(self.height_m[i, j])
 
     def inflated(self, radius_m: float) -> np.ndarray:

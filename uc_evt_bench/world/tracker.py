@@ -22,7 +22,7 @@ class Tracker:
     yaw: float
 
     def drive(self, linear_mps: float, right_turn_dps: float, dt: float, grid: OccupancyGrid, blocked: np.ndarray,
-              people_xy: np.ndarray) -> bool:
+              people_xy: list[tuple[float, float]]) -> bool:
         """Turn, then move forward by ``linear_mps·dt`` unless blocked; slides along a blocking wall.
 
         Returns True when the full move was blocked in some direction.
@@ -45,10 +45,10 @@ class Tracker:
         ci, cj = grid.cell(self.x, self.y)
         if grid.inside(ci, cj) and abs(grid.height_m[i, j] - grid.height_m[ci, cj]) > grid.max_step_m:
             return False
-        if len(people_xy):
-            d2 = (people_xy[:, 0] - x) ** 2 + (people_xy[:, 1] - y) ** 2
-            now = (people_xy[:, 0] - self.x) ** 2 + (people_xy[:, 1] - self.y) ** 2
-            # A person may walk into the base; the base may always back away from one.
-            if np.any((d2 < (TRACKER_RADIUS_M + PERSON_RADIUS_M) ** 2) & (d2 < now)):
+        reach2 = (TRACKER_RADIUS_M + PERSON_RADIUS_M) ** 2
+        for px, py in people_xy:
+            d2 = (px - x) ** 2 + (py - y) ** 2
+            # Never into a person; but the base may always back away from one that came too close.
+            if d2 < reach2 and d2 < (px - self.x) ** 2 + (py - self.y) ** 2:
                 return False
         return True

@@ -14,7 +14,7 @@ import pybullet as p
 
 from uc_evt_bench.geometry import CAMERA_HEIGHT_M
 from uc_evt_bench.world import categories
-from uc_evt_bench.world.camera import Camera, MaskPainter, mask_bbox
+from uc_evt_bench.world.camera import Camera, MaskPainter, zbuffer_to_depth
 from uc_evt_bench.world.humanoid import HumanoidVariant, humanoid_shapes, load_variants, pose_humanoid, spawn_humanoid, \
     stride_length_m
 from uc_evt_bench.world.navigation import PathPlanner
@@ -37,13 +37,19 @@ class Person:
 
 @dataclass
 class Frame:
-    """One camera image: RGB, depth, per-pixel category and the target's box."""
+    """One camera image: RGB, the coloured mask, the raw buffers and the target's box."""
 
     rgb: np.ndarray
-    depth: np.ndarray
-    cats: np.ndarray
+    mask: np.ndarray
+    zbuf: np.ndarray
+    seg: np.ndarray  # body id per pixel (-1: none)
     target_bbox: tuple[float, float, float, float] | None
     target_pixels: int
+
+    @property
+    def depth(self) -> np.ndarray:
+        """Metres along the optical axis (computed on demand: most agents do not use it)."""
+        return zbuffer_to_depth(self.zbuf)
 
 
 class World:
@@ -84,7 +90,7 @@ class World:
         body_category = dict(self.scene.body_category)
         body_category.update({person.body: categories.PERSON for person in self.people[1:]})
         body_category[self.people[0].body] = categories.TARGET
-        self.painter = MaskPainter(body_category)
+        self.painter = MaskPainter(body_category, self.people[0].body)
         self._pose_people()
 
     @property
@@ -93,7 +99,7 @@ class World:
 
     def step(self, linear_mps: float, right_turn_dps: float, rng: np.random.Generator) -> None:
         """Move the tracker by the command, then every person by one period of their walk."""
-        xy = np.array([[q.walker.x, q.walker.y] for q in self.people])
+        xy = [(q.walker.x, q.walker.y) for q in self.people]
         self.tracker.drive(linear_mps, right_turn_dps, self.dt, self.scene.grid, self.tracker_blocked, xy)
         tracker_xy = (self.tracker.x, self.tracker.y)
         for person in self.people:
@@ -112,10 +118,9 @@ class World:
         """The first-person view of the tracker's camera."""
         t = self.tracker
         eye = (t.x, t.y, self.scene.grid.ground(t.x, t.y) + CAMERA_HEIGHT_M)
-        rgb, depth, seg = self.camera.render(eye, t.yaw, self.scene.light, size)
-        cats = self.painter.categories(seg)
-        is_target = cats == categories.TARGET
-        return Frame(rgb, depth, cats, mask_bbox(is_target), int(np.count_nonzero(is_target)))
+        rgb, zbuf, seg = self.camera.render(eye, t.yaw, self.scene.light, size)
+        box, pixels = self.painter.target(seg)
+        return Frame(rgb, self.painter.paint(seg), zbuf, seg, box, pixels)
 
     def close(self) -> None:
         if self.client is not None and p.isConnected(self.client):
