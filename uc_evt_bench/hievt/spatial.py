@@ -33,6 +33,7 @@ _UNIT_CM = {"meter": 100, "meters": 100, "m": 100, "cm": 1, "feet": 30.48, "foot
             "step": 75, "steps": 75, "pace": 75, "paces": 75, "yard": 91.44, "yards": 91.44}
 _NUM = r"(\d+(?:\.\d+)?|half a|an|a|one|two|three|four|five|six)"
 _QTY_CM = re.compile(_NUM + r" ?(meters?|m|cm|feet|foot|ft|steps?|paces?|yards?)\b")
+_PLACE_AFTER_QTY = re.compile(r" (?:away|behind|apart|off)\b")
 _QTY_DEG = re.compile(r"(\d+(?:\.\d+)?) ?(?:degrees?|deg)\b")
 _HEDGE = re.compile(r"\b(a (?:little |tiny |wee )?bit|a little|a tiny|slightly|somewhat|a tad|a touch|a smidge|"
                     r"marginally|a hair|a notch|gently|lightly|just a little)\b")
@@ -155,6 +156,9 @@ def _cues(clause: str, verb_class: int, hedge: float) -> tuple[list[_Cue], float
     m = _QTY_CM.search(text)
     if m:
         dist_cm = float(_NUMBER_WORDS.get(m.group(1), m.group(1))) * _UNIT_CM[m.group(2)]
+        place = _PLACE_AFTER_QTY.match(text, m.end())
+        if place:  # "3 meters away" is a place, not a move away
+            text = _blank(text, place.start(), place.end())
     m = _QTY_DEG.search(text)
     if m:
         deg = float(m.group(1))
