@@ -1,0 +1,130 @@
+"""The paper's bounding-box PID baseline (appendix D): a goal box chosen from the instruction's words, two PIDs.
+
+- The goal: keyword rules map the instruction to (rho*, theta*) (absolute
+  words set it, relative words move the goal in force), and the goal box is
+  ``clip_bbox(polar_to_bbox(rho*, theta*))``, where a reference person there appears.
+- The target box: the bounding box of the white pixels of the mask (the
+  agent never reads ``info``).
+- Linear velocity [cm/s] = PID on (goal box area - target box area) [px²];
+  angular velocity [deg/s, right positive] = PID on (target centre x - goal
+  centre x) [px], both in the observation's own pixels, clipped to ±100 cm/s and ±30 deg/s.
+- While the target is out of sight the tracker stops and turns towards
+  where it was last seen (the paper does not say; holding a forward speed
+  blind only drives away).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, LINEAR_SCALE_MPS
+from uc_evt_bench.geometry import clip_bbox, polar_to_bbox
+from uc_evt_bench.oracle import PID, PIDGains
+from uc_evt_bench.task.goals import Goal, shifted
+
+MAX_LINEAR_CMPS = LINEAR_SCALE_MPS * 100.0
+MAX_ANGULAR_DPS = ANGULAR_SCALE_DPS
+PAPER_SPEED_GAINS = PIDGains(0.2, 0.01, 0.03)  # Table "fine-tuned parameter for Bbox-based PID"
+PAPER_ANGLE_GAINS = PIDGains(0.05, 0.01, 0.1)
+TUNED_SPEED_GAINS = PIDGains(0.2, 0.01, 0.03)  # placeholder, set by tuning below
+TUNED_ANGLE_GAINS = PIDGains(0.05, 0.01, 0.1)
+
+# The keyword rules. Goals are the paper's four (appendix B); steps are Table 4's relative changes.
+CLOSE, FAR, LEFT, RIGHT, NEUTRAL = Goal(200, 0), Goal(450, 0), Goal(350, -20), Goal(350, 20), Goal(350, 0)
+STEP_RHO_CM, STEP_THETA_DEG = 150.0, 20.0
+FARTHER_WORDS, CLOSER_WORDS = {"further", "greater", "increase"}, {"closer", "reduce"}
+SIDE_MOTION_WORDS = {"shift", "move", "along"}  # "move left" shifts the goal; "keep ... on the left" sets it
+
+
+@dataclass(frozen=True)
+class BBoxPIDConfig:
+    """The two controllers' gains and how the tracker searches when the target is out of sight."""
+
+    speed: PIDGains = TUNED_SPEED_GAINS  # on the box-area error [px²] -> linear velocity [cm/s]
+    angle: PIDGains = TUNED_ANGLE_GAINS  # on the box-centre x error [px] -> angular velocity [deg/s]
+    search_turn: float = 1.0  # action[1] magnitude while the target is unseen (1 = 30 deg/s)
+
+
+PAPER = BBoxPIDConfig(PAPER_SPEED_GAINS, PAPER_ANGLE_GAINS)
+
+
+def goal_from_words(text: str, current: Goal | None) -> Goal:
+    """The goal an instruction's words imply, given the goal in force (None at the episode's start)."""
+    words = set(re.findall(r"[a-z]+", text.lower()))
+    base = current or NEUTRAL
+    side = -1.0 if "left" in words else 1.0 if "right" in words else 0.0
+    if words & CLOSER_WORDS:
+        return shifted(base, -STEP_RHO_CM, 0.0)
+    if words & FARTHER_WORDS or {"far", "from", "you"} <= words:
+        return shifted(base, STEP_RHO_CM, 0.0)
+    if side and words & SIDE_MOTION_WORDS:
+        return shifted(base, 0.0, side * STEP_THETA_DEG)
+    if side:
+        return LEFT if side < 0 else RIGHT
+    if "far" in words:
+        return FAR
+    if words & {"close", "near"}:
+        return CLOSE
+    return base  # words the rules do not know leave the goal as it was
+
+
+def target_box_px(mask: np.ndarray) -> tuple[float, float] | None:
+    """(centre x [px], area [px²]) of the white (target) pixels' bounding box, or None if there are none."""
+    white = np.all(mask == 255, axis=-1)
+    rows, cols = np.flatnonzero(white.any(axis=1)), np.flatnonzero(white.any(axis=0))
+    if rows.size == 0:
+        return None
+    x0, x1, y0, y1 = cols[0], cols[-1] + 1, rows[0], rows[-1] + 1
+    return ((x0 + x1) / 2.0, float((x1 - x0) * (y1 - y0)))
+
+
+def goal_box_px(goal: Goal, size_px: int) -> tuple[float, float]:
+    """(centre x [px], area [px²]) of the goal box on a ``size_px`` square image."""
+    cx, _cy, w, h = clip_bbox(polar_to_bbox(goal.rho_cm, goal.theta_deg))
+    return (cx * size_px, w * h * size_px * size_px)
+
+
+class BBoxPID:
+    """Bounding-box PID tracker: matches the target's mask box to the instruction's goal box."""
+
+    def __init__(self, config: BBoxPIDConfig = BBoxPIDConfig()):
+        self.config = config
+        self.speed = PID(config.speed, MAX_LINEAR_CMPS)
+        self.angle = PID(config.angle, MAX_ANGULAR_DPS)
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.speed.reset()
+        self.angle.reset()
+        self.goal: Goal | None = None
+        self.text: str | None = None
+        self.last_side, self.seen = 1.0, False
+
+    def act(self, observation) -> np.ndarray:
+        text = observation["instruction"]
+        if text != self.text:  # a relative instruction moves the goal once, when it appears
+            self.goal, self.text = goal_from_words(text, self.goal), text
+        mask = observation["mask"]
+        box = target_box_px(mask)
+        if box is None:
+            self.seen = False
+            return np.array([0.0, self.config.search_turn * self.last_side], dtype=np.float32)
+        if not self.seen:  # back in sight: the error before the gap says nothing about its rate now
+            self.speed.previous = self.angle.previous = None
+            self.seen = True
+        x, area = box
+        goal_x, goal_area = goal_box_px(self.goal, mask.shape[1])
+        self.last_side = 1.0 if x >= mask.shape[1] / 2.0 else -1.0
+        linear = self.speed(goal_area - area)  # box too small -> drive forward
+        right = self.angle(x - goal_x)  # target right of the goal box -> turn right
+        return np.clip(np.array([linear / MAX_LINEAR_CMPS, right / MAX_ANGULAR_DPS], dtype=np.float32), -1.0, 1.0)
+
+
+class PaperBBoxPID(BBoxPID):
+    """The same tracker with the paper's gains unchanged."""
+
+    def __init__(self):
+        super().__init__(PAPER)

@@ -1,0 +1,33 @@
+"""The agent protocol every runner, baseline and third-party agent shares."""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """A tracker: ``reset`` at the start of each episode, then ``act`` on each observation.
+
+    ``act`` returns ``[linear, angular]`` in [-1, 1] (the env's action space).
+    An agent that needs ground truth sets ``privileged = True`` and is called
+    as ``act(observation, info)``; it is reported but never ranked.
+    """
+
+    def reset(self, seed: int | None = None) -> None: ...
+
+    def act(self, observation: dict[str, Any]) -> np.ndarray: ...
+
+
+@runtime_checkable
+class Predictor(Protocol):
+    """Stable-Baselines3's predictor protocol (``BaseAlgorithm`` and ``BasePolicy`` both follow it)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False): ...
+
+
+def is_privileged(agent: Any) -> bool:
+    """Whether the agent asked for ``info`` (ground truth); such agents are never ranked."""
+    return bool(getattr(agent, "privileged", False))

@@ -1,0 +1,132 @@
+"""Running one seeded episode of an agent and turning it into a plain record.
+
+Real-time mode charges the agent's compute time in simulated time: the env
+steps at 10 Hz, and an action that took L seconds to compute arrives after
+``ceil(L / DT) - 1`` further steps, which repeat the previous action (the
+tracker stands still before its first action). A 10 Hz agent thus loses
+nothing, OpenVLA at 8 FPS (0.125 s) loses 1 step per decision and GPT-4o at
+0.38 FPS (2.6 s) 26.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.envs.tracking_env import DT_S
+from uc_evt_bench.registry import MAX_EPISODE_STEPS
+from uc_evt_bench.runner.protocols import EpisodeJob
+
+TIMING_KEY = "timing"  # the only part of a record that depends on the machine and its load
+
+
+class AgentError(RuntimeError):
+    """The agent raised or returned something the env cannot take; the message names the agent and episode."""
+
+
+@dataclass(frozen=True)
+class Clock:
+    """How the agent's compute time is charged: not at all, as measured (``realtime``), or fixed (``latency_s``)."""
+
+    realtime: bool = False
+    latency_s: float | None = None  # [s] a fixed compute time per decision, for models that run elsewhere
+
+    def __post_init__(self):
+        if self.latency_s is not None and not (math.isfinite(self.latency_s) and self.latency_s >= 0):
+            raise ValueError(f"--latency must be a non-negative number of seconds, got {self.latency_s!r}")
+
+    @property
+    def charged(self) -> bool:
+        return self.realtime or self.latency_s is not None
+
+    def as_dict(self) -> dict:
+        return {"realtime": self.realtime, "latency_s": self.latency_s}
+
+
+def stale_steps(latency_s: float, dt_s: float = DT_S) -> int:
+    """Env steps that pass with the previous action while the agent computes for ``latency_s`` seconds."""
+    return max(0, math.ceil(latency_s / dt_s - 1e-9) - 1)  # 1e-9: 0.2 s / 0.1 s must stay 2, not 2.0000000004
+
+
+def make_env(job: EpisodeJob) -> gym.Env:
+    kwargs = job.env_kwargs()
+    horizon = int(kwargs.get("max_steps", MAX_EPISODE_STEPS))
+    return gym.make(job.condition.env_id, max_episode_steps=horizon, **kwargs)
+
+
+def _checked(action: Any, agent_name: str) -> np.ndarray:
+    try:
+        a = np.asarray(action, dtype=np.float32)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise AgentError(f"agent {agent_name!r} returned {action!r}; an action is 2 finite numbers "
+                         "[linear, angular] in [-1, 1]")
+    return a
+
+
+def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, clock: Clock = Clock()) -> dict:
+    """Play one episode of ``job`` and return its record (see docs/runner.md for the keys)."""
+    where = f"{job.condition.env_id} [{job.condition.label}] seed {job.seed}"
+    privileged = is_privileged(agent)
+    started = time.perf_counter()
+    try:
+        agent.reset(seed=job.seed)
+    except Exception as e:
+        raise AgentError(f"agent {agent_name!r} raised {type(e).__name__}: {e} in reset() of {where}\n"
+                         f"{traceback.format_exc()}") from None
+    obs, info = env.reset(seed=job.seed)
+    reset_info = info
+    previous = np.zeros(2, dtype=np.float32)  # the tracker stands still until its first action arrives
+    length, total, decisions, stale, act_s = 0, 0.0, 0, 0, []
+    done = False
+    while not done:
+        t0 = time.perf_counter()
+        try:
+            raw = agent.act(obs, info) if privileged else agent.act(obs)
+        except Exception as e:
+            raise AgentError(f"agent {agent_name!r} raised {type(e).__name__}: {e} in act() at step {length} of "
+                             f"{where}\n{traceback.format_exc()}") from None
+        act_s.append(time.perf_counter() - t0)
+        action = _checked(raw, agent_name)
+        decisions += 1
+        lag = act_s[-1] if clock.realtime else clock.latency_s if clock.latency_s is not None else 0.0
+        for _ in range(stale_steps(lag)):
+            obs, reward, terminated, truncated, info = env.step(previous)
+            length, total, stale = length + 1, total + float(reward), stale + 1
+            if terminated or truncated:
+                done = True
+                break
+        if done:
+            break
+        obs, reward, terminated, truncated, info = env.step(action)
+        length, total, previous = length + 1, total + float(reward), action
+        done = terminated or truncated
+    unwrapped = env.unwrapped
+    ms = np.asarray(act_s) * 1000.0
+    return {
+        "env_id": job.condition.env_id,
+        "env_version": env.spec.version if env.spec is not None else None,
+        "condition": job.condition.label,
+        "env_kwargs": job.env_kwargs(),
+        "index": job.index,
+        "seed": job.seed,
+        "max_steps": int(unwrapped.max_steps),
+        "length": length,
+        "return": total,
+        "end_reason": info.get("end_reason") or ("max_steps" if length >= unwrapped.max_steps else None),
+        "schedule": [list(row) for row in reset_info["schedule"]],
+        "target_speed_mps": float(reset_info["target_speed_mps"]),
+        "decisions": decisions,
+        "stale_steps": stale,
+        TIMING_KEY: {"act_ms_mean": float(ms.mean()), "act_ms_p50": float(np.percentile(ms, 50)),
+                     "act_ms_p95": float(np.percentile(ms, 95)), "act_ms_max": float(ms.max()),
+                     "episode_s": time.perf_counter() - started},
+    }

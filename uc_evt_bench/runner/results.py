@@ -1,0 +1,125 @@
+"""The results file: a public, versioned JSON contract, written after every episode so a run can resume.
+
+Layout (``schema_version`` 1; docs/runner.md is the reference):
+``schema_version``, ``agent``, ``run`` (the settings that define the
+episodes), ``versions``, ``complete``, ``n_expected``, ``episodes`` (records in
+table order), ``aggregates`` (keyed by env id, or ``env_id[condition]``) and
+``timing`` (per-session wall-clock figures). Everything that depends on the
+machine's speed is under a ``timing`` key, so :func:`deterministic_view` can
+drop it and two runs with one seed compare equal.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import sys
+import time
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Iterable
+
+from uc_evt_bench.runner.episode import TIMING_KEY
+from uc_evt_bench.runner.metrics import aggregate
+from uc_evt_bench.runner.protocols import EpisodeJob
+
+SCHEMA_VERSION = 1
+SAVE_EVERY_S = 2.0  # rewriting the whole file after each of 500 episodes is wasteful; resume reruns the rest
+VERSIONED = ("uc-evt-bench", "gymnasium", "numpy", "pybullet", "stable-baselines3", "torch", "ray")
+
+
+class ResultsMismatch(ValueError):
+    """An existing results file was made by a different run; resuming it would mix episodes."""
+
+
+def package_versions() -> dict[str, str | None]:
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def record_id(record: dict) -> tuple[str, str, int]:
+    return (record["env_id"], record["condition"], int(record["seed"]))
+
+
+def deterministic_view(doc: dict) -> dict:
+    """The document without its ``timing`` parts: what must be identical for one seed on one machine."""
+    out = {k: v for k, v in doc.items() if k != TIMING_KEY}
+    out["episodes"] = [{k: v for k, v in r.items() if k != TIMING_KEY} for r in doc.get("episodes", [])]
+    return out
+
+
+class ResultsFile:
+    """The results of one run, kept on disk; reopening the same path with the same settings resumes it."""
+
+    def __init__(self, path: str | Path, agent: dict, run: dict, jobs: Iterable[EpisodeJob], overwrite: bool = False):
+        self.path = Path(path)
+        self.order = {job.id: k for k, job in enumerate(jobs)}
+        self.header = {"schema_version": SCHEMA_VERSION, "agent": agent, "run": run, "versions": package_versions()}
+        self.records: dict[tuple, dict] = {}
+        self.sessions: list[dict] = []
+        self._saved_at = -float("inf")
+        if self.path.exists() and not overwrite:
+            self._resume()
+
+    def _resume(self) -> None:
+        try:
+            doc = json.loads(self.path.read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise ResultsMismatch(f"{self.path} exists but is not a readable results file ({e}); "
+                                  "pass --overwrite or another --out") from None
+        for key in ("schema_version", "agent", "run", "versions"):
+            if doc.get(key) != self.header[key]:
+                raise ResultsMismatch(f"{self.path} was made with a different {key!r}: {doc.get(key)!r}, now "
+                                      f"{self.header[key]!r}; resuming would mix episodes, so pass --overwrite "
+                                      "or another --out")
+        for r in doc.get("episodes", []):
+            if record_id(r) not in self.order:
+                raise ResultsMismatch(f"{self.path} holds an episode this run does not have: {record_id(r)}")
+            self.records[record_id(r)] = r
+        self.sessions = list(doc.get(TIMING_KEY, {}).get("sessions", []))
+
+    def done(self) -> set[tuple]:
+        return set(self.records)
+
+    def start_session(self, executor: str, workers: int) -> None:
+        self.sessions.append({"started_at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                              "executor": executor, "workers": workers, "episodes": 0, "steps": 0, "wall_s": 0.0,
+                              "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cpus",
+                              "python": sys.version.split()[0]})
+
+    def add(self, record: dict, wall_s: float) -> None:
+        """Store one finished episode; the file is rewritten at most every ``SAVE_EVERY_S`` and at the end."""
+        rid = record_id(record)
+        if rid not in self.order:
+            raise ValueError(f"episode {rid} is not part of this run")
+        if rid in self.records:
+            raise ValueError(f"episode {rid} was already run")  # never count an episode twice
+        self.records[rid] = record
+        if self.sessions:
+            s = self.sessions[-1]
+            s["episodes"] += 1
+            s["steps"] += record["length"]
+            s["wall_s"] = wall_s
+        if time.monotonic() - self._saved_at >= SAVE_EVERY_S or len(self.records) == len(self.order):
+            self.save()
+
+    def document(self) -> dict:
+        episodes = sorted(self.records.values(), key=lambda r: self.order[record_id(r)])
+        return {**self.header, "complete": len(episodes) == len(self.order), "n_expected": len(self.order),
+                "episodes": episodes, "aggregates": aggregate(episodes) if episodes else {},
+                TIMING_KEY: {"sessions": self.sessions}}
+
+    def save(self) -> None:
+        """Rewrite the file atomically: a reader or a resumed run never sees it half-written."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text(json.dumps(self.document(), indent=1))
+        os.replace(tmp, self.path)
+        self._saved_at = time.monotonic()

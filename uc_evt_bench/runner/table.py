@@ -1,0 +1,23 @@
+"""The results table printed at the end of a run: AR/EL/SR per scene and condition, like the paper's."""
+
+from __future__ import annotations
+
+
+def _cell(agg: dict, name: str, digits: int) -> str:
+    lo, hi = agg[f"{name}_ci"]
+    return f"{agg[name]:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def format_table(doc: dict) -> str:
+    """A plain-text table of the document's aggregates, with 95 % bootstrap intervals in brackets."""
+    agent = doc["agent"]
+    title = f"{agent['spec']} ({agent['name']})" + ("  [privileged: reported, not ranked]" if agent["privileged"] else "")
+    head = ("scene", "condition", "n", "AR", "EL", "SR", "paper cell AR/EL/SR")
+    rows = []
+    for agg in doc["aggregates"].values():
+        rows.append((agg["env_id"], agg["condition"], str(agg["n"]), _cell(agg, "AR", 1), _cell(agg, "EL", 1),
+                     _cell(agg, "SR", 2), f"{agg['AR']:.0f}/{agg['EL']:.0f}/{agg['SR']:.2f}"))
+    widths = [max(len(r[k]) for r in (head, *rows)) for k in range(len(head))]
+    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
+    done = "" if doc["complete"] else f"  (incomplete: {len(doc['episodes'])}/{doc['n_expected']} episodes)"
+    return "\n".join([title + done, line(head), line(tuple("-" * w for w in widths)), *map(line, rows)])
