@@ -9,14 +9,19 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p
+from scipy import ndimage
 
 from uc_evt_bench.assets import ASSETS
 from uc_evt_bench.world import categories
 from uc_evt_bench.world.navigation import OccupancyGrid, rasterise_box
+from uc_evt_bench.world.terrain import TerrainPiece, build_terrain, cliff_band
+from uc_evt_bench.world.vehicles import Car, Lane, Traffic
 
 SCENES_DIR = ASSETS / "scenes"
 _WALL_T = 0.2  # wall thickness [m]
 _GAP_M = 1.2  # least free gap between random pieces [m]
+_OVERHEAD_M = 2.0  # parts whose bottom is higher than this above their base (lintels, canopies, beams) do not block
+_MAX_PARTS = 16  # PyBullet's limit on the boxes of one compound visual shape
 
 
 @dataclass(frozen=True)
@@ -26,6 +31,7 @@ class FurnitureKind:
     kind: str
     category: str
     parts: tuple[tuple[float, ...], ...]
+    rgb: tuple[tuple[float, float, float], ...] = ()  # colours to draw from; empty: the scene's object_rgb
 
 
 @dataclass(frozen=True)
@@ -47,17 +53,30 @@ class SceneSpec:
     lighting: dict  # ranges: ambient, diffuse coefficients; light elevation [deg]
     furniture_count: tuple[int, int]  # inclusive range of randomly placed pieces
     furniture: tuple[FurnitureKind, ...]
-    static: tuple[dict, ...]  # fixed pieces: {"kind", "x", "y", "yaw_deg"}
+    static: tuple[dict, ...]  # fixed pieces: {"kind", "x", "y", "yaw_deg"}; optional "nx", "dx", "ny", "dy" (a
+    # row or grid of copies), "kind" as a list (drawn per copy), "skip" (chance a copy is left out), "jitter_m"
+    terrain: tuple[TerrainPiece, ...] = ()  # platforms, stairs, ramps and floor patches, built in order
+    terrain_rgb: tuple[tuple[float, float, float], ...] = ()  # their colours; empty: the scene's wall_rgb
+    vehicles: tuple[Lane, ...] = ()  # lanes of moving cars
+    random_kinds: tuple[str, ...] = ()  # kinds the random layout draws from; empty: all
+    clear_m: float = 0.6  # least gap between a random piece and any fixed obstacle [m]
+    floor_margin_m: float = 1.0  # how far the floor reaches past the scene's edge [m]
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":
         raw = json.loads(Path(path).read_text())
-        kinds = tuple(FurnitureKind(f["kind"], f["category"], tuple(tuple(map(float, q)) for q in f["parts"]))
-                      for f in raw.pop("furniture"))
         tup = lambda rows: tuple(tuple(r) for r in rows)  # noqa: E731
+        kinds = tuple(FurnitureKind(f["kind"], f["category"], tuple(tuple(map(float, q)) for q in f["parts"]),
+                                    tup(f.get("rgb", ()))) for f in raw.pop("furniture"))
+        for k in kinds:
+            if len(k.parts) > _MAX_PARTS or k.category not in categories.BY_NAME:
+                raise ValueError(f"furniture {k.kind!r}: at most {_MAX_PARTS} parts and a known category")
         return cls(furniture=kinds, size_m=tuple(raw.pop("size_m")), floor_rgb=tup(raw.pop("floor_rgb")),
                    wall_rgb=tup(raw.pop("wall_rgb")), object_rgb=tup(raw.pop("object_rgb")),
-                   furniture_count=tuple(raw.pop("furniture_count")), static=tuple(raw.pop("static")), **raw)
+                   furniture_count=tuple(raw.pop("furniture_count")), static=tuple(raw.pop("static")),
+                   terrain=tuple(TerrainPiece.from_dict(t) for t in raw.pop("terrain", ())),
+                   terrain_rgb=tup(raw.pop("terrain_rgb", ())), random_kinds=tuple(raw.pop("random_kinds", ())),
+                   vehicles=tuple(Lane.from_dict(v) for v in raw.pop("vehicles", ())), **raw)
 
 
 @dataclass
@@ -68,6 +87,7 @@ class BuiltScene:
     grid: OccupancyGrid
     light: dict  # keyword arguments for getCameraImage's lighting
     pieces: list[tuple[str, float, float, float]]  # (kind, x, y, yaw) of placed furniture, for maps
+    traffic: Traffic | None = None  # the moving cars, if the scene has lanes
 
 
 def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> BuiltScene:
@@ -79,7 +99,8 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
                          height_m=np.zeros(n, np.float32))
     cat = {}
     pick = lambda rows: list(rows[rng.integers(len(rows))]) + [1.0]  # noqa: E731
-    cat[_box(client, (0, 0, -0.05), (sx / 2 + 1, sy / 2 + 1, 0.05), 0.0, [pick(spec.floor_rgb)])] = categories.BACKGROUND
+    m = spec.floor_margin_m
+    cat[_box(client, (0, 0, -0.05), (sx / 2 + m, sy / 2 + m, 0.05), 0.0, [pick(spec.floor_rgb)])] = categories.BACKGROUND
     if spec.enclosed:
         wall_rgb = pick(spec.wall_rgb)
         h = spec.wall_height_m / 2
@@ -90,43 +111,84 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
     grid.blocked[[0, -1], :] = True  # the scene's edge is never walkable
     grid.blocked[:, [0, -1]] = True
 
+    keep_clear = np.zeros(grid.shape, bool)  # where random pieces may not stand: slopes and lanes
+    if spec.terrain:
+        colours = [pick(spec.terrain_rgb or spec.wall_rgb) for _ in spec.terrain]
+        bodies, sloped = build_terrain(client, spec.terrain, colours, grid)
+        cat.update(bodies)
+        grid.blocked |= cliff_band(grid)
+        keep_clear |= ndimage.binary_dilation(sloped, iterations=int(round(1.5 / res)))
+
     kinds = {k.kind: k for k in spec.furniture}
-    pieces = [(s["kind"], float(s["x"]), float(s["y"]), math.radians(s.get("yaw_deg", 0.0))) for s in spec.static]
-    pieces += _random_layout(spec, grid, rng, kinds)
+    for lane in spec.vehicles:
+        keep_clear |= lane.corridor(grid, max(kinds[k].parts[0][4] for k in lane.kinds) + 1.0)
+    pieces = _static_pieces(spec, rng)
+    pieces += _random_layout(spec, grid, rng, kinds, keep_clear)
     for kind, x, y, yaw in pieces:
         fk = kinds[kind]
-        rgb = pick(spec.object_rgb)
-        body = _compound(client, fk.parts, (x, y), yaw, rgb)
+        body = _compound(client, fk.parts, (x, y, grid.ground(x, y)), yaw, pick(fk.rgb or spec.object_rgb))
         cat[body] = categories.BY_NAME[fk.category]
-        for dx, dy, _z, hx, hy, _hz in fk.parts:
-            c, s = math.cos(yaw), math.sin(yaw)
-            rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx, hy), yaw)
+        c, s = math.cos(yaw), math.sin(yaw)
+        for dx, dy, z, hx, hy, hz in fk.parts:
+            if z - hz < _OVERHEAD_M:
+                rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx, hy), yaw)
 
+    traffic = _traffic(client, spec, grid, kinds, pick, rng, cat) if spec.vehicles else None
     lit = spec.lighting
     elev, azim = math.radians(rng.uniform(*lit["elevation_deg"])), rng.uniform(0, 2 * math.pi)
     light = dict(lightDirection=[math.cos(elev) * math.cos(azim), math.cos(elev) * math.sin(azim), math.sin(elev)],
                  lightAmbientCoeff=float(rng.uniform(*lit["ambient"])), lightDiffuseCoeff=float(rng.uniform(*lit["diffuse"])),
-                 lightSpecularCoeff=0.05, shadow=0)
-    return BuiltScene(body_category=cat, grid=grid, light=light, pieces=pieces)
+                 lightSpecularCoeff=float(rng.uniform(*lit["specular"])) if "specular" in lit else 0.05, shadow=0)
+    return BuiltScene(body_category=cat, grid=grid, light=light, pieces=pieces, traffic=traffic)
 
 
-def _random_layout(spec: SceneSpec, grid: OccupancyGrid, rng, kinds) -> list:
-    """Place furniture at random spots at least 1.2 m apart and 0.6 m from the walls, so every gap is walkable."""
+def _static_pieces(spec: SceneSpec, rng) -> list:
+    """The fixed pieces, rows and grids of copies expanded; a list of kinds, ``skip`` and ``jitter_m`` draw from rng."""
+    placed = []
+    for s in spec.static:
+        for i in range(int(s.get("nx", 1))):
+            for j in range(int(s.get("ny", 1))):
+                if "skip" in s and rng.random() < s["skip"]:
+                    continue
+                kind = s["kind"] if isinstance(s["kind"], str) else s["kind"][int(rng.integers(len(s["kind"])))]
+                x, y = float(s["x"]) + i * s.get("dx", 0.0), float(s["y"]) + j * s.get("dy", 0.0)
+                if "jitter_m" in s:
+                    x, y = x + rng.uniform(-s["jitter_m"], s["jitter_m"]), y + rng.uniform(-s["jitter_m"], s["jitter_m"])
+                placed.append((kind, x, y, math.radians(s.get("yaw_deg", 0.0))))
+    return placed
+
+
+def _traffic(client, spec: SceneSpec, grid, kinds, pick, rng, cat) -> Traffic:
+    cars = []
+    for k, lane in enumerate(spec.vehicles):
+        for _ in range(lane.count):
+            fk = kinds[lane.kinds[int(rng.integers(len(lane.kinds)))]]
+            body = _compound(client, fk.parts, (0.0, 0.0, -20.0), 0.0, pick(fk.rgb or spec.object_rgb))
+            cat[body] = categories.VEHICLE
+            half = (max(abs(q[0]) + q[3] for q in fk.parts), max(abs(q[1]) + q[4] for q in fk.parts))
+            cars.append(Car(body, k, 0.0, float(rng.uniform(*lane.speed_mps)), half))
+    return Traffic(client, grid, spec.vehicles, cars)
+
+
+def _random_layout(spec: SceneSpec, grid: OccupancyGrid, rng, kinds, keep_clear) -> list:
+    """Place furniture at random spots at least 1.2 m apart and ``clear_m`` from fixed obstacles, on flat ground."""
     count = int(rng.integers(spec.furniture_count[0], spec.furniture_count[1] + 1))
     sx, sy = spec.size_m
     placed, footprint = [], np.zeros(grid.shape, bool)
-    names = sorted(kinds)
+    names = sorted(spec.random_kinds or kinds)
     for _ in range(count * 20):
         if len(placed) == count:
             break
         kind = names[rng.integers(len(names))]
         x, y = rng.uniform(-sx / 2 + 1.5, sx / 2 - 1.5), rng.uniform(-sy / 2 + 1.5, sy / 2 - 1.5)
         yaw = math.pi / 2 * int(rng.integers(4))
-        mine = np.zeros(grid.shape, bool)
+        mine, clear = np.zeros(grid.shape, bool), np.zeros(grid.shape, bool)
         c, s = math.cos(yaw), math.sin(yaw)
         for dx, dy, _z, hx, hy, _hz in kinds[kind].parts:
-            rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx + _GAP_M / 2, hy + _GAP_M / 2), yaw, mark=mine)
-        if (mine & footprint).any() or (mine & grid.blocked).any():
+            centre = (x + c * dx - s * dy, y + s * dx + c * dy)
+            rasterise_box(grid, centre, (hx + _GAP_M / 2, hy + _GAP_M / 2), yaw, mark=mine)
+            rasterise_box(grid, centre, (hx + spec.clear_m, hy + spec.clear_m), yaw, mark=clear)
+        if (mine & footprint).any() or (clear & (grid.blocked | keep_clear)).any() or np.ptp(grid.height_m[clear]) > 0.01:
             continue
         footprint |= mine
         placed.append((kind, x, y, yaw))
@@ -138,10 +200,10 @@ def _box(client, pos, half, yaw, rgba):
     return p.createMultiBody(0, -1, vis, pos, [0, 0, math.sin(yaw / 2), math.cos(yaw / 2)], physicsClientId=client)
 
 
-def _compound(client, parts, xy, yaw, rgba):
+def _compound(client, parts, xyz, yaw, rgba):
     vis = p.createVisualShapeArray(shapeTypes=[p.GEOM_BOX] * len(parts),
                                    halfExtents=[q[3:6] for q in parts],
                                    visualFramePositions=[q[0:3] for q in parts],
                                    rgbaColors=[rgba] * len(parts), physicsClientId=client)
-    return p.createMultiBody(0, -1, vis, [xy[0], xy[1], 0.0], [0, 0, math.sin(yaw / 2), math.cos(yaw / 2)],
+    return p.createMultiBody(0, -1, vis, list(xyz), [0, 0, math.sin(yaw / 2), math.cos(yaw / 2)],
                              physicsClientId=client)

@@ -92,6 +92,9 @@ class World:
         body_category[self.people[0].body] = categories.TARGET
         self.painter = MaskPainter(body_category, self.people[0].body)
         self._pose_people()
+        if self.scene.traffic is not None:  # cars start away from everyone
+            everyone = [(q.walker.x, q.walker.y) for q in self.people] + [(self.tracker.x, self.tracker.y)]
+            self.scene.traffic.start(rng, everyone)
 
     @property
     def target(self) -> Person:
@@ -100,11 +103,15 @@ class World:
     def step(self, linear_mps: float, right_turn_dps: float, rng: np.random.Generator) -> None:
         """Move the tracker by the command, then every person by one period of their walk."""
         xy = [(q.walker.x, q.walker.y) for q in self.people]
-        self.tracker.drive(linear_mps, right_turn_dps, self.dt, self.scene.grid, self.tracker_blocked, xy)
+        traffic = self.scene.traffic
+        blocked = self.tracker_blocked if traffic is None else self.tracker_blocked | traffic.footprint(TRACKER_RADIUS_M)
+        self.tracker.drive(linear_mps, right_turn_dps, self.dt, self.scene.grid, blocked, xy)
         tracker_xy = (self.tracker.x, self.tracker.y)
         for person in self.people:
             person.walker.step(self.dt, self.planner, rng, tracker_xy)
         self._pose_people()
+        if traffic is not None:  # cars wait for whoever is in front of them
+            traffic.step(self.dt, [(q.walker.x, q.walker.y) for q in self.people], tracker_xy)
 
     def target_polar(self) -> tuple[float, float]:
         """(rho_cm, theta_deg): horizontal distance and bearing of the target, positive theta to the right."""
