@@ -18,6 +18,7 @@ from uc_evt_bench.world.terrain import TerrainPiece, build_terrain, cliff_band
 from uc_evt_bench.world.vehicles import Car, Lane, Traffic
 
 SCENES_DIR = ASSETS / "scenes"
+TEXTURES_DIR = ASSETS / "textures"
 _WALL_T = 0.2  # wall thickness [m]
 _GAP_M = 1.2  # least free gap between random pieces [m]
 _OVERHEAD_M = 2.0  # parts whose bottom is higher than this above their base (lintels, canopies, beams) do not block
@@ -61,6 +62,7 @@ class SceneSpec:
     random_kinds: tuple[str, ...] = ()  # kinds the random layout draws from; empty: all
     clear_m: float = 0.6  # least gap between a random piece and any fixed obstacle [m]
     floor_margin_m: float = 1.0  # how far the floor reaches past the scene's edge [m]
+    textures: tuple[str, ...] = ()  # grey patterns in envs_assets/textures tinted onto floor and walls; empty: none
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":
@@ -76,7 +78,8 @@ class SceneSpec:
                    furniture_count=tuple(raw.pop("furniture_count")), static=tuple(raw.pop("static")),
                    terrain=tuple(TerrainPiece.from_dict(t) for t in raw.pop("terrain", ())),
                    terrain_rgb=tup(raw.pop("terrain_rgb", ())), random_kinds=tuple(raw.pop("random_kinds", ())),
-                   vehicles=tuple(Lane.from_dict(v) for v in raw.pop("vehicles", ())), **raw)
+                   vehicles=tuple(Lane.from_dict(v) for v in raw.pop("vehicles", ())),
+                   textures=tuple(raw.pop("textures", ())), **raw)
 
 
 @dataclass
@@ -100,20 +103,29 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
     cat = {}
     pick = lambda rows: list(rows[rng.integers(len(rows))]) + [1.0]  # noqa: E731
     m = spec.floor_margin_m
-    cat[_box(client, (0, 0, -0.05), (sx / 2 + m, sy / 2 + m, 0.05), 0.0, [pick(spec.floor_rgb)])] = categories.BACKGROUND
+    floor = _box(client, (0, 0, -0.05), (sx / 2 + m, sy / 2 + m, 0.05), 0.0, [pick(spec.floor_rgb)])
+    cat[floor] = categories.BACKGROUND
+    walls = []
     if spec.enclosed:
         wall_rgb = pick(spec.wall_rgb)
         h = spec.wall_height_m / 2
         for cx, cy, hx, hy in ((0, sy / 2, sx / 2 + _WALL_T, _WALL_T / 2), (0, -sy / 2, sx / 2 + _WALL_T, _WALL_T / 2),
                                (sx / 2, 0, _WALL_T / 2, sy / 2), (-sx / 2, 0, _WALL_T / 2, sy / 2)):
-            cat[_box(client, (cx, cy, h), (hx, hy, h), 0.0, [wall_rgb])] = categories.WALL
+            walls.append(_box(client, (cx, cy, h), (hx, hy, h), 0.0, [wall_rgb]))
+            cat[walls[-1]] = categories.WALL
             rasterise_box(grid, (cx, cy), (hx, hy), 0.0)
+    if spec.textures:  # one grey pattern for the floor, one for the walls, tinted by their colours
+        for bodies in ([floor], walls):
+            name = spec.textures[int(rng.integers(len(spec.textures)))]
+            texture = p.loadTexture(str(TEXTURES_DIR / f"{name}.png"), physicsClientId=client)
+            for body in bodies:
+                p.changeVisualShape(body, -1, textureUniqueId=texture, physicsClientId=client)
     grid.blocked[[0, -1], :] = True  # the scene's edge is never walkable
     grid.blocked[:, [0, -1]] = True
 
     keep_clear = np.zeros(grid.shape, bool)  # where random pieces may not stand: slopes and lanes
     if spec.terrain:
-        colours = [pick(spec.terrain_rgb or spec.wall_rgb) for _ in spec.terrain]
+        colours = [pick(t.rgb or spec.terrain_rgb or spec.wall_rgb) for t in spec.terrain]
         bodies, sloped = build_terrain(client, spec.terrain, colours, grid)
         cat.update(bodies)
         grid.blocked |= cliff_band(grid)
