@@ -63,20 +63,20 @@ def start_state(item: dict, rng: np.random.Generator, gr: GoalRange = GoalRange(
 
 def paper_check(item: dict, goal, delta) -> bool:
     """Appendix E's validity rules (area bounds carried over to this camera, see the module doc)."""
+    group = group_of(item)
+    if item["kind"] == "relative":
+        dcx, _, dw, dh = delta
+        return {"closer": dw > 0 and dh > 0, "further": dw < 0 and dh < 0,
+                "more_left": dcx < 0, "more_right": dcx > 0}[group]
     cx, _, w, h = goal
     split = _area(polar_to_bbox(math.sqrt(200.0 * 450.0), 0.0))
-    group = group_of(item)
     if group == "close":
         return split < w * h < 5 * split and 0.4 < cx < 0.6
     if group == "far":
         return 0 < w * h < split and 0.4 < cx < 0.6
     if group == "left":
         return 0 < cx < 0.4
-    if group == "right":
-        return 0.6 < cx < 1
-    dcx, _, dw, dh = delta
-    return {"closer": dw > 0 and dh > 0, "further": dw < 0 and dh < 0,
-            "more_left": dcx < 0, "more_right": dcx > 0}[group]
+    return 0.6 < cx < 1  # right
 
 
 def geometric_check(item: dict, goal, start: tuple[float, float]) -> bool:
