@@ -122,3 +122,15 @@ def test_fixed_layout_when_randomisation_is_off(make_env):
     c = make_env(randomise=False, layout_seed=5)
     c.reset(seed=1)
     assert pieces(c) != pieces(a)
+
+
+def test_reset_info_names_the_target_and_its_speed(make_env):
+    from uc_evt_bench.world.humanoid import load_variants
+
+    env = make_env(target_speed_mps=2.0)
+    _, info = env.reset(seed=9)
+    assert info["target_speed_mps"] == 2.0
+    assert info["target_attributes"] in {v.attributes for v in load_variants()}
+    assert env.unwrapped.world.target.walker.nominal_speed_mps == 2.0
+    _, info = make_env().reset(seed=9)
+    assert 0.5 <= info["target_speed_mps"] <= 1.0

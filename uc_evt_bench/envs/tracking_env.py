@@ -90,7 +90,8 @@ class UCEVTEnv(gym.Env):
     goal of the returned instruction), ``target_bbox`` (normalised cx, cy, w, h
     from the mask, or None), ``target_visible``, ``lost_steps``,
     ``instruction_switched``, ``end_reason`` (None while running), ``step``.
-    ``reset`` adds ``schedule``: ``[(step, text, rho*, theta*), ...]``.
+    ``reset`` adds ``schedule``: ``[(step, text, rho*, theta*), ...]``, ``target_speed_mps`` and
+    ``target_attributes`` (the target's appearance words, e.g. ``("red shirt", "blue trousers", "man")``).
 
     ## Arguments
     ``scene`` (name in ``envs_assets/scenes`` or a ``SceneSpec``), ``obs_size``,
@@ -160,6 +161,7 @@ class UCEVTEnv(gym.Env):
         obs, info = self._observe(switched=True, end_reason=None)
         info["schedule"] = [(s.step, s.instruction.text, s.goal.rho_cm, s.goal.theta_deg) for s in self.schedule]
         info["target_speed_mps"] = speed
+        info["target_attributes"] = self.world.target.variant.attributes  # words an instruction may name it by
         return obs, info
 
     def step(self, action):
