@@ -101,8 +101,10 @@ def test_unknown_and_bad_arguments_raise(make_env):
         make_env(colour_scheme="dark")
     with pytest.raises(ValueError, match="obs_size"):
         make_env(obs_size=3)
+    from uc_evt_bench.envs.tracking_env import UCEVTEnv
+
     with pytest.raises(ValueError, match="render_mode"):
-        make_env(render_mode="ansi")
+        UCEVTEnv(render_mode="ansi")
 
 
 def test_picture_shows_three_panels(make_env):
