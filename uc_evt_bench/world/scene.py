@@ -134,16 +134,10 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
     kinds = {k.kind: k for k in spec.furniture}
     for lane in spec.vehicles:
         keep_clear |= lane.corridor(grid, max(kinds[k].parts[0][4] for k in lane.kinds) + 1.0)
-    pieces = _static_pieces(spec, rng)
-    pieces += _random_layout(spec, grid, rng, kinds, keep_clear)
-    for kind, x, y, yaw in pieces:
-        fk = kinds[kind]
-        body = _compound(client, fk.parts, (x, y, grid.ground(x, y)), yaw, pick(fk.rgb or spec.object_rgb))
-        cat[body] = categories.BY_NAME[fk.category]
-        c, s = math.cos(yaw), math.sin(yaw)
-        for dx, dy, z, hx, hy, hz in fk.parts:
-            if z - hz < _OVERHEAD_M:
-                rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx, hy), yaw)
+    static = _static_pieces(spec, rng)
+    _place(client, spec, grid, kinds, static, pick, cat)  # fixed pieces first: random ones keep clear of them
+    pieces = static + _random_layout(spec, grid, rng, kinds, keep_clear)
+    _place(client, spec, grid, kinds, pieces[len(static):], pick, cat)
 
     traffic = _traffic(client, spec, grid, kinds, pick, rng, cat) if spec.vehicles else None
     lit = spec.lighting
@@ -152,6 +146,18 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
                  lightAmbientCoeff=float(rng.uniform(*lit["ambient"])), lightDiffuseCoeff=float(rng.uniform(*lit["diffuse"])),
                  lightSpecularCoeff=float(rng.uniform(*lit["specular"])) if "specular" in lit else 0.05, shadow=0)
     return BuiltScene(body_category=cat, grid=grid, light=light, pieces=pieces, traffic=traffic)
+
+
+def _place(client, spec: SceneSpec, grid: OccupancyGrid, kinds, pieces, pick, cat) -> None:
+    """Create the pieces' bodies standing on the ground and mark their footprints (overhead parts excepted)."""
+    for kind, x, y, yaw in pieces:
+        fk = kinds[kind]
+        body = _compound(client, fk.parts, (x, y, grid.ground(x, y)), yaw, pick(fk.rgb or spec.object_rgb))
+        cat[body] = categories.BY_NAME[fk.category]
+        c, s = math.cos(yaw), math.sin(yaw)
+        for dx, dy, z, hx, hy, hz in fk.parts:
+            if z - hz < _OVERHEAD_M:
+                rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx, hy), yaw)
 
 
 def _static_pieces(spec: SceneSpec, rng) -> list:

@@ -37,10 +37,12 @@ class TerrainPiece:
     top_m: float = 0.0  # height of the platform's top, or of the high end of stairs and ramps [m]
     base_m: float = 0.0  # height of the piece's foot (the low end of stairs and ramps) [m]
     axis: str = "+x"  # direction in which stairs and ramps rise
+    rgb: tuple[tuple[float, float, float], ...] = ()  # colours to draw from; empty: the scene's terrain colours
+    category: str = ""  # mask category; empty: "wall" for platforms and stairs, "background" for ramps and patches
 
     @classmethod
     def from_dict(cls, raw: dict) -> "TerrainPiece":
-        piece = cls(**{k: v for k, v in raw.items() if k != "rgb"})
+        piece = cls(**{**raw, "rgb": tuple(tuple(c) for c in raw.get("rgb", ()))})
         if piece.type not in ("platform", "stairs", "ramp", "patch"):
             raise ValueError(f"unknown terrain type {piece.type!r}")
         if piece.type in ("stairs", "ramp"):
@@ -53,7 +55,7 @@ class TerrainPiece:
 def build_terrain(client: int, pieces, colours, grid: OccupancyGrid) -> tuple[dict[int, int], np.ndarray]:
     """Create the pieces' bodies and write their heights into ``grid``.
 
-    Returns ({body: mask category}, mask of sloped cells): patches are background (floor), the rest walls.
+    Returns ({body: mask category}, mask of sloped cells).
     """
     xs = grid.origin_m[0] + (np.arange(grid.shape[0]) + 0.5) * grid.resolution_m
     ys = grid.origin_m[1] + (np.arange(grid.shape[1]) + 0.5) * grid.resolution_m
@@ -80,7 +82,8 @@ def build_terrain(client: int, pieces, colours, grid: OccupancyGrid) -> tuple[di
             sloped[cells] = True
             draw = _stairs if piece.type == "stairs" else _ramp
             bodies += draw(client, piece, axis, sign, rgba)
-        body_category.update({b: categories.BACKGROUND if piece.type == "patch" else categories.WALL for b in bodies})
+        name = piece.category or ("wall" if piece.type in ("platform", "stairs") else "background")
+        body_category.update({b: categories.BY_NAME[name] for b in bodies})
     return body_category, sloped
 
 
@@ -92,10 +95,10 @@ def cliff_band(grid: OccupancyGrid) -> np.ndarray:
     return ndimage.binary_dilation(higher | lower, structure=np.ones((3, 3), bool))
 
 
-def elevation_levels(heights: np.ndarray, free: np.ndarray, min_cells: int = 100) -> int:
-    """How many distinct flat ground heights (to 0.1 m) hold at least ``min_cells`` walkable cells."""
+def elevation_levels(heights: np.ndarray, free: np.ndarray, min_share: float = 0.02) -> int:
+    """How many distinct ground heights (to 0.1 m) hold at least ``min_share`` of the walkable cells (slopes do not)."""
     values, counts = np.unique(np.round(heights[free], 1), return_counts=True)
-    return int(np.count_nonzero(counts >= min_cells)) if values.size else 0
+    return int(np.count_nonzero(counts >= min_share * counts.sum())) if values.size else 0
 
 
 def _stairs(client, piece: TerrainPiece, axis: int, sign: int, rgba) -> list[int]:
