@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import os
 import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -138,9 +139,17 @@ def _export_onnx(model_dir: Path, path: Path) -> None:
     ids = torch.ones((1, 12), dtype=torch.long)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    with warnings.catch_warnings():  # the TorchScript exporter announces its own deprecation; its output is checked in tests
+        warnings.simplefilter("ignore")
+        _export(_Hidden(model), ids, tmp)
+    os.replace(tmp, path)
+
+
+def _export(module, ids, tmp: Path) -> None:
+    import torch
+
     torch.onnx.export(
-        _Hidden(model), (ids, torch.ones_like(ids)), str(tmp), input_names=["input_ids", "attention_mask"],
+        module, (ids, torch.ones_like(ids)), str(tmp), input_names=["input_ids", "attention_mask"],
         output_names=["hidden"], dynamic_axes={"input_ids": {1: "n"}, "attention_mask": {1: "n"}, "hidden": {1: "n"}},
         opset_version=17, dynamo=False,
     )
-    os.replace(tmp, path)
