@@ -149,14 +149,15 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
 
 
 def _place(client, spec: SceneSpec, grid: OccupancyGrid, kinds, pieces, pick, cat) -> None:
-    """Create the pieces' bodies standing on the ground and mark their footprints (overhead parts excepted)."""
+    """Create the pieces' bodies standing on the ground and mark their footprints (overhead parts and floor marks
+    of category "background" excepted)."""
     for kind, x, y, yaw in pieces:
         fk = kinds[kind]
         body = _compound(client, fk.parts, (x, y, grid.ground(x, y)), yaw, pick(fk.rgb or spec.object_rgb))
         cat[body] = categories.BY_NAME[fk.category]
         c, s = math.cos(yaw), math.sin(yaw)
         for dx, dy, z, hx, hy, hz in fk.parts:
-            if z - hz < _OVERHEAD_M:
+            if z - hz < _OVERHEAD_M and fk.category != "background":
                 rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx, hy), yaw)
 
 
