@@ -29,8 +29,10 @@ MAX_LINEAR_CMPS = LINEAR_SCALE_MPS * 100.0
 MAX_ANGULAR_DPS = ANGULAR_SCALE_DPS
 PAPER_SPEED_GAINS = PIDGains(0.2, 0.01, 0.03)  # Table "fine-tuned parameter for Bbox-based PID"
 PAPER_ANGLE_GAINS = PIDGains(0.05, 0.01, 0.1)
-TUNED_SPEED_GAINS = PIDGains(0.2, 0.01, 0.03)  # placeholder, set by tuning below
-TUNED_ANGLE_GAINS = PIDGains(0.05, 0.01, 0.1)
+# The paper's gains are for its own image size and barely turn on this 64-px camera (1 px = 1.4 deg gives
+# 0.07 deg/s per deg of error). Tuned by ``python -m baselines.tune_bbox_pid`` on seeds 0-7 (docs/runner.md).
+TUNED_SPEED_GAINS = PIDGains(6.0, 0.6, 0.12)
+TUNED_ANGLE_GAINS = PIDGains(1.0, 0.05, 0.05)
 
 # The keyword rules. Goals are the paper's four (appendix B); steps are Table 4's relative changes.
 CLOSE, FAR, LEFT, RIGHT, NEUTRAL = Goal(200, 0), Goal(450, 0), Goal(350, -20), Goal(350, 20), Goal(350, 0)

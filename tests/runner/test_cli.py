@@ -1,0 +1,145 @@
+"""The CLI end to end: an agent by path, determinism, resume after an interrupt, crashes, real-time mode."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import REPO, SHORT, cli_env, load, run_cli
+from uc_evt_bench.runner.results import SCHEMA_VERSION, deterministic_view
+
+CRASHING = '''
+import os
+import numpy as np
+
+class Crashes:
+    def reset(self, seed=None):
+        self.seed = seed
+
+    def act(self, observation):
+        if os.environ.get("CRASH_MODE") == "raise" and self.seed == 1000002:
+            raise RuntimeError("my tracker broke")
+        if os.environ.get("CRASH_MODE") == "exit" and self.seed == 1000004:
+            os._exit(3)  # a worker dying outright, as in a segfault
+        return np.array([0.2, 0.0], dtype=np.float32)
+'''
+
+
+def test_agent_file_by_path_writes_the_public_results_file(agent_file, tmp_path):
+    out = tmp_path / "res.json"
+    proc = run_cli("--agent", f"{agent_file}:Forward", "--episodes", "2", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT,
+                   "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    doc = load(out)
+    assert doc["schema_version"] == SCHEMA_VERSION and doc["complete"] is True
+    assert doc["agent"]["spec"] == f"{agent_file}:Forward" and doc["agent"]["ranked"] is True
+    assert [(r["env_id"], r["seed"], r["condition"]) for r in doc["episodes"]] == [
+        ("UCEVT-FlexibleRoom-v0", 1000000, "default"), ("UCEVT-FlexibleRoom-v0", 1000001, "default")]
+    for r in doc["episodes"]:
+        assert {"length", "return", "end_reason", "schedule", "env_version", "timing"} <= set(r)
+        assert r["length"] <= 30 and r["max_steps"] == 30 and r["schedule"][0][0] == 0
+        assert r["end_reason"] in ("lost", "collision", "max_steps")
+    agg = doc["aggregates"]["UCEVT-FlexibleRoom-v0"]
+    assert set(agg) >= {"AR", "EL", "SR", "AR_ci", "EL_ci", "SR_ci", "n"} and agg["n"] == 2
+    assert "UCEVT-FlexibleRoom-v0" in proc.stdout and "AR" in proc.stdout  # the table
+    assert doc["versions"]["gymnasium"] and doc["versions"]["uc-evt-bench"]
+
+
+def test_same_seed_gives_the_same_file_on_pool_and_serial(tmp_path):
+    outs = [tmp_path / f"r{k}.json" for k in range(2)]
+    for out, workers in zip(outs, ("2", "1")):
+        proc = run_cli("--agent", "random", "--protocol", "speed", "--episodes", "2", "--workers", workers,
+                       "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+    a, b = (load(o) for o in outs)
+    assert deterministic_view(a) == deterministic_view(b)
+    assert list(a["aggregates"]) == [f"UCEVT-FlexibleRoom-v0[speed={v}]" for v in ("0.5", "1.0", "2.0")]
+    assert a["timing"]["sessions"][0]["executor"] == "process"
+
+
+def _run_until_interrupted(out, tmp_path, sig):
+    args = [sys.executable, "-m", "uc_evt_bench.run", "--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8",
+            "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(args, cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not out.exists() and time.monotonic() < deadline:  # the first episode is saved at once
+        time.sleep(0.01)
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    proc.communicate(timeout=60)
+    return proc.returncode
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
+    full, part = tmp_path / "full.json", tmp_path / "part.json"
+    assert run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
+                   SHORT, "--out", str(full), "--quiet", cwd=tmp_path).returncode == 0
+    code = _run_until_interrupted(part, tmp_path, sig)
+    kept = load(part)
+    assert code != 0 and not kept["complete"] and 1 <= len(kept["episodes"]) < 8
+    proc = run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
+                   SHORT, "--out", str(part), "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    resumed = load(part)
+    assert [r["seed"] for r in resumed["episodes"]] == list(range(1000000, 1000008))  # none lost, none twice
+    assert deterministic_view(resumed) == deterministic_view(load(full))
+    assert len(resumed["timing"]["sessions"]) == 2
+
+
+def test_resume_with_other_settings_is_refused(tmp_path):
+    out = tmp_path / "r.json"
+    assert run_cli("--agent", "random", "--episodes", "1", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out),
+                   "--quiet", cwd=tmp_path).returncode == 0
+    proc = run_cli("--agent", "random", "--episodes", "1", "--workers", "1", "--seed", "5", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT,
+                   "--out", str(out), "--quiet", cwd=tmp_path)
+    assert proc.returncode == 2 and "different 'run'" in proc.stderr and "--overwrite" in proc.stderr
+
+
+def test_agent_exception_names_the_agent_and_keeps_finished_episodes(tmp_path):
+    path = tmp_path / "crashes.py"
+    path.write_text(CRASHING)
+    out = tmp_path / "r.json"
+    proc = run_cli("--agent", f"{path}:Crashes", "--episodes", "4", "--workers", "1", "--scenes", "FlexibleRoom",
+                   "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path, CRASH_MODE="raise")
+    assert proc.returncode == 1
+    assert f"agent '{path}:Crashes' raised RuntimeError: my tracker broke in act() at step 0" in proc.stderr
+    assert "seed 1000002" in proc.stderr and "rerun the same command to resume" in proc.stderr
+    assert [r["seed"] for r in load(out)["episodes"]] == [1000000, 1000001]
+
+
+def test_dead_worker_keeps_finished_episodes_and_resume_completes(tmp_path):
+    path = tmp_path / "crashes.py"
+    path.write_text(CRASHING)
+    out, clean = tmp_path / "r.json", tmp_path / "clean.json"
+    args = ("--agent", f"{path}:Crashes", "--episodes", "6", "--workers", "2", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--quiet")
+    proc = run_cli(*args, "--out", str(out), cwd=tmp_path, CRASH_MODE="exit")
+    assert proc.returncode == 1 and "worker process running agent" in proc.stderr and "died" in proc.stderr
+    kept = load(out)["episodes"]
+    assert len(kept) >= 2 and 1000004 not in [r["seed"] for r in kept]
+    assert run_cli(*args, "--out", str(clean), cwd=tmp_path).returncode == 0
+    clean_records = {r["seed"]: r for r in deterministic_view(load(clean))["episodes"]}
+    assert all(clean_records[r["seed"]] == r for r in deterministic_view(load(out))["episodes"])
+    assert run_cli(*args, "--out", str(out), cwd=tmp_path).returncode == 0  # resume, no crash this time
+    assert deterministic_view(load(out)) == deterministic_view(load(clean))
+
+
+def test_fixed_latency_repeats_the_previous_action(tmp_path):
+    # 0.25 s per decision at 10 Hz: each decision costs 2 stale steps + 1 step, so 30 steps are 10 decisions.
+    out = tmp_path / "r.json"
+    proc = run_cli("--agent", "state-pid", "--episodes", "1", "--workers", "1", "--latency", "0.25", "--scenes", "FlexibleRoom", "--env-kwargs",
+                   SHORT, "--out", str(out), "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    doc = load(out)
+    [r] = doc["episodes"]
+    assert doc["run"]["latency_s"] == 0.25 and doc["agent"]["privileged"] is True
+    assert r["length"] == 30 and r["decisions"] == 10 and r["stale_steps"] == 20
+
+
+def test_bad_arguments_are_clear_errors(tmp_path):
+    proc = run_cli("--agent", "nobody", "--out", str(tmp_path / "r.json"), cwd=tmp_path)
+    assert proc.returncode == 2 and "agent 'nobody' is not a registered name" in proc.stderr
+    proc = run_cli("--agent", "random", "--scenes", "Atlantis", cwd=tmp_path)
+    assert proc.returncode == 2 and "unknown scene 'Atlantis'" in proc.stderr

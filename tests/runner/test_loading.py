@@ -1,0 +1,59 @@
+"""Finding agents: built-in names, module:Class, file.py:Class, entry points of an installed distribution."""
+
+import sys
+from importlib.metadata import entry_points
+
+import numpy as np
+import pytest
+
+from baselines.bbox_pid import BBoxPID
+from baselines.state_pid import StatePID
+from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.runner.loading import AgentLoadError, build, describe, registered_names, resolve
+
+
+def test_builtin_names():
+    assert isinstance(build(resolve("bbox-pid")), BBoxPID)
+    agent = build(resolve("state-pid"))
+    assert isinstance(agent, StatePID) and is_privileged(agent)
+    assert describe(resolve("state-pid"), agent)["ranked"] is False
+    assert {"random", "state-pid", "bbox-pid"} <= set(registered_names())
+
+
+def test_module_and_file_specs(agent_file):
+    assert isinstance(build(resolve("baselines.bbox_pid:BBoxPID")), BBoxPID)
+    spec = resolve(f"{agent_file}:Forward")
+    assert spec.source == "file" and spec.target == f"{agent_file.resolve()}:Forward"
+    agent = build(spec)
+    agent.reset(seed=1)
+    action = agent.act({"mask": np.zeros((64, 64, 3), np.uint8), "instruction": "Move further away."})
+    assert action.shape == (2,)
+
+
+def test_installed_distribution_registers_by_entry_point(tmp_path, monkeypatch):
+    # A real (if tiny) installed distribution: a module and a .dist-info with entry_points.txt on sys.path.
+    (tmp_path / "thirdparty_tracker.py").write_text("from baselines.random_agent import RandomAgent as Tracker\n")
+    info = tmp_path / "thirdparty_tracker-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: thirdparty-tracker\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[uc_evt_bench.agents]\nthird-party = thirdparty_tracker:Tracker\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert [ep.value for ep in entry_points(group="uc_evt_bench.agents", name="third-party")] == ["thirdparty_tracker:Tracker"]
+    spec = resolve("third-party")
+    assert spec.source == "entry point (thirdparty-tracker)"
+    assert type(build(spec)).__name__ == "RandomAgent"
+    sys.modules.pop("thirdparty_tracker", None)
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("no-such-agent", "not a registered name .*known: .*bbox-pid"),
+    ("missing/file.py:Agent", "no such file"),
+    ("baselines.bbox_pid:Nope", "has no attribute 'Nope'"),
+    ("no_such_module_xyz:Agent", "importing no_such_module_xyz failed"),
+    ("model.zip", "no such model zip"),
+    ("numpy:ndarray", "constructing numpy:ndarray"),
+    ("baselines.bbox_pid:PAPER", "has neither reset"),
+])
+def test_bad_specs_name_the_agent(spec, message):
+    with pytest.raises(AgentLoadError, match=message):
+        build(resolve(spec))
