@@ -143,3 +143,34 @@ def test_bad_arguments_are_clear_errors(tmp_path):
     assert proc.returncode == 2 and "agent 'nobody' is not a registered name" in proc.stderr
     proc = run_cli("--agent", "random", "--scenes", "Atlantis", cwd=tmp_path)
     assert proc.returncode == 2 and "unknown scene 'Atlantis'" in proc.stderr
+
+
+SLOW = '''
+import time
+import numpy as np
+
+class Slow:
+    def reset(self, seed=None):
+        pass
+
+    def act(self, observation):
+        time.sleep(0.12)  # 0.12 s of "compute": more than one 0.1 s control period, less than two
+        return np.array([0.0, 0.0], dtype=np.float32)
+'''
+
+
+def test_realtime_charges_measured_compute_time(tmp_path):
+    # 0.12 s < L < 0.2 s costs 1 stale step per decision, so 30 steps are 15 decisions and 15 stale steps.
+    from uc_evt_bench.runner.episode import Clock
+    from uc_evt_bench.runner.evaluate import RunConfig, evaluate
+
+    path = tmp_path / "slow.py"
+    path.write_text(SLOW)
+    doc = evaluate(RunConfig(agent=f"{path}:Slow", scenes="FlexibleRoom", episodes=1, env_kwargs=(("max_steps", 30),),
+                             clock=Clock(realtime=True), out=tmp_path / "r.json", workers=1, progress=False))
+    [r] = doc["episodes"]
+    assert doc["run"]["realtime"] is True
+    if r["length"] == 30:  # standing still, the target may walk out of sight first; then the ratio still holds
+        assert (r["decisions"], r["stale_steps"]) == (15, 15)
+    assert r["stale_steps"] in (r["decisions"], r["decisions"] - 1)
+    assert r["timing"]["act_ms_p50"] >= 120

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uc_evt_bench.runner.episode import Clock
-from uc_evt_bench.runner.executors import EXECUTORS
+from uc_evt_bench.runner.executors import EXECUTORS, run_serial
 from uc_evt_bench.runner.loading import build, describe, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs, scene_ids, PROTOCOLS
 from uc_evt_bench.runner.results import ResultsFile
@@ -53,8 +53,10 @@ def evaluate(cfg: RunConfig) -> dict:
     started = time.perf_counter()
     try:
         if todo:
-            executor = EXECUTORS[cfg.executor] if workers > 1 or cfg.executor == "ray" else EXECUTORS["serial"]
-            for record in executor(todo, spec, cfg.clock, min(workers, len(todo))):
+            serial = cfg.executor == "serial" or (workers == 1 and cfg.executor == "process")
+            records = (run_serial(todo, spec, cfg.clock, agent=agent) if serial
+                       else EXECUTORS[cfg.executor](todo, spec, cfg.clock, min(workers, len(todo))))
+            for record in records:
                 results.add(record, time.perf_counter() - started)
                 bar.update(1)
     finally:

@@ -27,8 +27,9 @@ class WorkerCrashed(RuntimeError):
 class EpisodeWorker:
     """One agent and its envs; ``run`` plays one job."""
 
-    def __init__(self, agent_spec: AgentSpec, clock: Clock):
-        self.agent, self.name, self.clock = build(agent_spec), agent_spec.spec, clock
+    def __init__(self, agent_spec: AgentSpec, clock: Clock, agent=None):
+        self.agent = build(agent_spec) if agent is None else agent
+        self.name, self.clock = agent_spec.spec, clock
         self.envs: dict = {}
 
     def run(self, job: EpisodeJob) -> dict:
@@ -42,8 +43,10 @@ def _describe(jobs: Sequence[EpisodeJob]) -> str:
     return ", ".join(f"{j.condition.env_id} [{j.condition.label}] seed {j.seed}" for j in jobs)
 
 
-def run_serial(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Clock, workers: int = 1) -> Iterator[dict]:
-    worker = EpisodeWorker(agent_spec, clock)
+def run_serial(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Clock, workers: int = 1,
+               agent=None) -> Iterator[dict]:
+    """In this process, with ``agent`` if given (the runner passes the one it built to describe)."""
+    worker = EpisodeWorker(agent_spec, clock, agent)
     for job in jobs:
         yield worker.run(job)
 
