@@ -1,0 +1,126 @@
+"""Collect the offline dataset with the noisy state-PID teacher, in parallel processes, resumably.
+
+    python -m uc_evt_bench.data.collect --steps 300000 --workers 2
+
+Episode ``k`` is reset with seed ``base_seed + k`` and is written to the Minari dataset as episode ``k``, in
+order, as soon as it and all before it are done; a second run with the same arguments continues where the
+first stopped (the dataset's episode count says where) and stops once the dataset holds ``--steps`` steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import minari
+from tqdm import tqdm
+
+from uc_evt_bench.data import dataset as store
+from uc_evt_bench.data.episode import TeacherConfig, collect_episode
+
+DEFAULT_DATASET_ID = "ucevt/flexibleroom/noisy-pid-v0"
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """What a dataset is made of; two runs resume each other only if these agree."""
+
+    env_id: str = "UCEVT-FlexibleRoom-v0"  # a train scene; its randomisation is on by default
+    env_kwargs: dict = field(default_factory=dict)  # extra env arguments (e.g. {"obs_size": 64})
+    base_seed: int = 0  # episode k is reset with seed base_seed + k
+    teacher: TeacherConfig = TeacherConfig()
+
+
+_worker_env: gym.Env | None = None
+
+
+def _init_worker(env_id: str, env_kwargs: dict) -> None:
+    import uc_evt_bench  # noqa: F401  (registers the envs in a spawned process)
+
+    global _worker_env
+    _worker_env = gym.make(env_id, **env_kwargs)
+
+
+def _work(seed: int, episode_id: int, teacher: TeacherConfig):
+    return collect_episode(_worker_env, seed, teacher, episode_id=episode_id)
+
+
+def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, root: str | Path | None = None,
+            config: CollectConfig = CollectConfig(), progress: bool = True) -> minari.MinariDataset:
+    """Grow (or create) the dataset until it holds at least ``steps`` steps; returns it."""
+    if steps < 1 or workers < 1:
+        raise ValueError(f"steps and workers must be >= 1, got {steps!r}, {workers!r}")
+    wanted = json.loads(json.dumps(asdict(config)))
+    with store.datasets_root(root):
+        ds = minari.load_dataset(dataset_id) if store.dataset_exists(dataset_id) else None
+        if ds is not None and store.collection_config(ds) != wanted:
+            raise ValueError(f"dataset {dataset_id!r} was collected with {store.collection_config(ds)}, not {wanted}: "
+                             "choose another --dataset-id")
+        done_steps = 0 if ds is None else ds.storage.total_steps
+        next_id = 0 if ds is None else ds.storage.total_episodes
+        bar = tqdm(total=steps, initial=min(done_steps, steps), unit="step", desc="collect", disable=not progress,
+                   dynamic_ncols=True)
+        for buffer in _episodes(config, next_id, workers, lambda: done_steps < steps):
+            if ds is None:
+                obs_size = int(config.env_kwargs.get("obs_size", 64))
+                ds = store.create_dataset(dataset_id, config.env_id, config.env_kwargs, obs_size, wanted, [buffer])
+            else:
+                store.append_episodes(ds, [buffer])
+            done_steps += len(buffer)
+            bar.update(min(len(buffer), max(0, steps - bar.n)))
+        bar.close()
+        return minari.load_dataset(dataset_id)
+
+
+def _episodes(config: CollectConfig, first_id: int, workers: int, more):
+    """Episode buffers in id order from ``first_id`` while ``more()``; ``workers`` processes run ahead."""
+    if workers == 1:
+        _init_worker(config.env_id, config.env_kwargs)
+        k = first_id
+        while more():
+            yield _work(config.base_seed + k, k, config.teacher)
+            k += 1
+        return
+    ctx = multiprocessing.get_context("spawn")  # PyBullet clients are not fork-safe
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                             initargs=(config.env_id, config.env_kwargs)) as pool:
+        pending: dict[int, Future] = {}
+        k = first_id
+        while more():
+            while len(pending) < 2 * workers:  # keep every worker busy while the main process writes
+                nxt = k + len(pending)
+                pending[nxt] = pool.submit(_work, config.base_seed + nxt, nxt, config.teacher)
+            yield pending.pop(k).result()
+            k += 1
+        for f in pending.values():
+            f.cancel()
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--steps", type=int, required=True, help="stop once the dataset holds this many steps")
+    p.add_argument("--workers", type=int, default=1, help="parallel collection processes")
+    p.add_argument("--dataset-id", default=DEFAULT_DATASET_ID, help="Minari dataset id")
+    p.add_argument("--root", default=None, help="Minari datasets folder (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
+    p.add_argument("--env-id", default=CollectConfig.env_id)
+    p.add_argument("--env-kwargs", default="{}", help='JSON, e.g. \'{"obs_size": 64}\'')
+    p.add_argument("--base-seed", type=int, default=0)
+    p.add_argument("--random-prob", type=float, default=TeacherConfig.random_prob)
+    p.add_argument("--max-hold", type=int, default=TeacherConfig.max_hold)
+    p.add_argument("--n-switches", type=int, default=TeacherConfig.n_switches)
+    p.add_argument("--no-progress", action="store_true")
+    a = p.parse_args(argv)
+    config = CollectConfig(a.env_id, json.loads(a.env_kwargs), a.base_seed,
+                           TeacherConfig(a.random_prob, a.max_hold, a.n_switches))
+    ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
+    print(f"{a.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps, "
+          f"{ds.storage.metadata.get('dataset_size')} MB at {ds.storage.data_path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,86 @@
+"""One teacher episode, recorded as a Minari ``EpisodeBuffer`` (observations and infos: T + 1 rows; the rest: T)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+from minari.data_collector import EpisodeBuffer
+
+from uc_evt_bench.data.records import INFO_KEYS, NO_BOX, goal_box, iou_reward
+from uc_evt_bench.data.teacher import NoisyPIDTeacher, goal_at, sample_goal_schedule
+
+TEACHER_STREAM = 0x7EAC  # the teacher's random stream is (TEACHER_STREAM, episode seed): the seed alone replays it
+
+
+@dataclass(frozen=True)
+class TeacherConfig:
+    """How the teacher behaves (appendix C) and how often the goal changes."""
+
+    random_prob: float = 0.15  # chance per step to start a burst of one random action
+    max_hold: int = 4  # a burst holds its action for L ∈ [1, max_hold] steps
+    n_switches: int = 4  # goal switches per episode after the first goal (the paper's 0-4; we take the most)
+
+
+def collect_episode(env: gym.Env, seed: int, config: TeacherConfig = TeacherConfig(),
+                    episode_id: int | None = None) -> EpisodeBuffer:
+    """Run the noisy teacher for one episode of ``env`` reset with ``seed``; the record replays from the seed."""
+    rng = np.random.default_rng((TEACHER_STREAM, seed))
+    schedule = sample_goal_schedule(rng, config.n_switches, env.unwrapped.max_steps)
+    switch_steps = {s.step for s in schedule[1:]}
+    teacher = NoisyPIDTeacher(rng, config.random_prob, config.max_hold)
+
+    obs, info = env.reset(seed=seed)
+    masks, boxes, actions, rewards, terms, truncs = [obs["mask"]], [], [], [], [], []
+    infos = {k: [] for k in INFO_KEYS}
+    t = 0
+    while True:
+        goal = goal_at(schedule, t)
+        box = goal_box(goal.rho_cm, goal.theta_deg)
+        boxes.append(box)
+        _record_info(infos, info, goal, box)
+        if t in switch_steps:
+            teacher.new_goal()
+        action, noisy = teacher.act(info["rho"], info["theta"], goal)
+        infos["random_action"].append(noisy)
+        obs, _env_reward, terminated, truncated, info = env.step(action)
+        actions.append(action)
+        rewards.append(iou_reward(box, info["target_bbox"]))  # the goal the action was chosen for
+        terms.append(bool(terminated))
+        truncs.append(bool(truncated))
+        masks.append(obs["mask"])
+        t += 1
+        if terminated or truncated:
+            break
+    goal = goal_at(schedule, t)
+    box = goal_box(goal.rho_cm, goal.theta_deg)
+    boxes.append(box)
+    _record_info(infos, info, goal, box)
+    infos["random_action"].append(False)
+
+    observations = {"mask": np.stack(masks), "goal_box": np.asarray(boxes, dtype=np.float32)}
+    return EpisodeBuffer(
+        id=episode_id, seed=int(seed), observations=observations, actions=np.stack(actions).astype(np.float32),
+        rewards=rewards, terminations=terms, truncations=truncs,
+        infos=_info_columns(infos))
+
+
+def _info_columns(infos: dict) -> dict:
+    # Minari 0.5.4's arrow decoder cannot read back a 1-D ndarray info (its shape tag is empty): scalars go in as
+    # lists, only the (T + 1, 4) box column as an array.
+    out = {k: [bool(x) for x in v] if k in ("target_visible", "random_action") else [float(x) for x in v]
+           for k, v in infos.items() if k != "target_bbox"}
+    out["target_bbox"] = np.asarray(infos["target_bbox"], dtype=np.float32)
+    return out
+
+
+def _record_info(infos: dict, info: dict, goal, box) -> None:
+    bbox = info["target_bbox"]
+    infos["rho"].append(info["rho"])
+    infos["theta"].append(info["theta"])
+    infos["goal_rho"].append(goal.rho_cm)
+    infos["goal_theta"].append(goal.theta_deg)
+    infos["iou"].append(iou_reward(box, bbox))
+    infos["target_bbox"].append(NO_BOX if bbox is None else bbox)
+    infos["target_visible"].append(bool(info["target_visible"]))
