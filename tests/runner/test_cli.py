@@ -7,7 +7,9 @@ import time
 
 import pytest
 
-from conftest import REPO, SHORT, cli_env, load, run_cli
+from conftest import SHORT, cli_env, load, run_cli
+from uc_evt_bench.runner.episode import Clock
+from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.results import SCHEMA_VERSION, deterministic_view
 
 CRASHING = '''
@@ -161,9 +163,6 @@ class Slow:
 
 def test_realtime_charges_measured_compute_time(tmp_path):
     # 0.12 s < L < 0.2 s costs 1 stale step per decision, so 30 steps are 15 decisions and 15 stale steps.
-    from uc_evt_bench.runner.episode import Clock
-    from uc_evt_bench.runner.evaluate import RunConfig, evaluate
-
     path = tmp_path / "slow.py"
     path.write_text(SLOW)
     doc = evaluate(RunConfig(agent=f"{path}:Slow", scenes="FlexibleRoom", episodes=1, env_kwargs=(("max_steps", 30),),
@@ -174,3 +173,8 @@ def test_realtime_charges_measured_compute_time(tmp_path):
         assert (r["decisions"], r["stale_steps"]) == (15, 15)
     assert r["stale_steps"] in (r["decisions"], r["decisions"] - 1)
     assert r["timing"]["act_ms_p50"] >= 120
+
+
+def test_zero_workers_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="--workers must be >= 1"):
+        evaluate(RunConfig(agent="random", workers=0, out=tmp_path / "r.json"))

@@ -11,7 +11,7 @@ from pathlib import Path
 from uc_evt_bench.runner.episode import Clock
 from uc_evt_bench.runner.executors import EXECUTORS, run_serial
 from uc_evt_bench.runner.loading import build, describe, resolve
-from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs, scene_ids, PROTOCOLS
+from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, make_jobs, scene_ids
 from uc_evt_bench.runner.results import ResultsFile
 
 
@@ -37,8 +37,8 @@ def evaluate(cfg: RunConfig) -> dict:
     """Run what is missing from ``cfg.out`` and return the results document (also on disk)."""
     if cfg.executor not in EXECUTORS:
         raise ValueError(f"unknown executor {cfg.executor!r}; choose one of {', '.join(EXECUTORS)}")
-    workers = cfg.workers or os.cpu_count() or 1
-    if workers < 1:
+    workers = (os.cpu_count() or 1) if cfg.workers is None else cfg.workers
+    if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"--workers must be >= 1, got {cfg.workers!r}")
     jobs = make_jobs(cfg.protocol, cfg.scenes, cfg.episodes, cfg.seed, cfg.env_kwargs)
     spec = resolve(cfg.agent)
@@ -48,12 +48,12 @@ def evaluate(cfg: RunConfig) -> dict:
            "env_kwargs": dict(cfg.env_kwargs), **cfg.clock.as_dict()}
     results = ResultsFile(cfg.out, describe(spec, agent), run, jobs, overwrite=cfg.overwrite)
     todo = [job for job in jobs if job.id not in results.done()]
-    results.start_session(cfg.executor, workers)
-    bar = _progress(len(jobs), len(jobs) - len(todo), cfg.progress)
+    serial = cfg.executor == "serial" or (workers == 1 and cfg.executor == "process")
+    results.start_session("serial" if serial else cfg.executor, 1 if serial else workers)
+    bar = _Bar(len(jobs), len(jobs) - len(todo), cfg.progress)
     started = time.perf_counter()
     try:
         if todo:
-            serial = cfg.executor == "serial" or (workers == 1 and cfg.executor == "process")
             records = (run_serial(todo, spec, cfg.clock, agent=agent) if serial
                        else EXECUTORS[cfg.executor](todo, spec, cfg.clock, min(workers, len(todo))))
             for record in records:
@@ -85,7 +85,3 @@ class _Bar:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
-
-
-def _progress(total: int, initial: int, enabled: bool) -> _Bar:
-    return _Bar(total, initial, enabled)

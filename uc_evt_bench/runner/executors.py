@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterator, Sequence
@@ -95,10 +96,10 @@ def run_ray(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Clock, wor
                           "pins an old gymnasium)") from e
     address = os.environ.get("RAY_ADDRESS")
     if not ray.is_initialized():
-        # Agents given by file or module must be importable on the workers: ship this directory's sys.path.
-        env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in __import__("sys").path if p)}}
+        # A local instance's workers import what this process imports; a cluster's must have the agent installed.
+        local_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}}
         ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
-                 log_to_driver=False, runtime_env=env)
+                 log_to_driver=False, runtime_env=None if address else local_env)
     actor_class = ray.remote(num_cpus=1)(EpisodeWorker)
     actors = [actor_class.remote(agent_spec, clock) for _ in range(max(1, min(workers, len(jobs))))]
     queue, running = list(jobs)[::-1], {}
