@@ -11,6 +11,8 @@ from uc_evt_bench.world.navigation import OccupancyGrid
 
 TRACKER_RADIUS_M = 0.3  # footprint of the base
 PERSON_RADIUS_M = 0.25  # footprint of a person, for blocking
+# Directions a blocked move tries, relative to the commanded one [rad], nearest first.
+_SLIDE_DIRECTIONS = [0.0] + [sign * math.radians(a) for a in (15, 30, 45, 60, 75) for sign in (1, -1)]
 
 
 @dataclass
@@ -23,19 +25,24 @@ class Tracker:
 
     def drive(self, linear_mps: float, right_turn_dps: float, dt: float, grid: OccupancyGrid, blocked: np.ndarray,
               people_xy: list[tuple[float, float]]) -> bool:
-        """Turn, then move forward by ``linear_mps·dt`` unless blocked; slides along a blocking wall.
+        """Turn, then move by ``linear_mps·dt`` along the heading; a blocked move slides along the obstacle.
 
-        Returns True when the full move was blocked in some direction.
+        Sliding: the first free direction within ±75° of the commanded one
+        (nearest first), moving by the command's projection on it, as a
+        compliant bumper would. Returns True when the commanded move was blocked.
         """
         self.yaw = (self.yaw - math.radians(right_turn_dps) * dt + math.pi) % (2 * math.pi) - math.pi
-        dx, dy = linear_mps * dt * math.cos(self.yaw), linear_mps * dt * math.sin(self.yaw)
-        if dx == 0.0 and dy == 0.0:
+        step = linear_mps * dt
+        if step == 0.0:
             return False
-        for mx, my in ((dx, dy), (dx, 0.0), (0.0, dy)):
+        for deviation in _SLIDE_DIRECTIONS:
+            length = step * math.cos(deviation)
+            heading = self.yaw + deviation
+            mx, my = length * math.cos(heading), length * math.sin(heading)
             if self._free(self.x + mx, self.y + my, grid, blocked, people_xy):
                 self.x += mx
                 self.y += my
-                return (mx, my) != (dx, dy)
+                return deviation != 0.0
         return True
 
     def _free(self, x, y, grid: OccupancyGrid, blocked, people_xy) -> bool:
