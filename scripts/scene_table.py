@@ -11,24 +11,61 @@ prints a Markdown table:
 - ``levels``: distinct ground heights holding ≥ 2 % of the walkable cells;
 - ``cover %``: share of the scene's area that is blocked (obstacles, walls,
   cliff bands);
-- ``SR @ v``: the oracle's success rate (episodes that reach 500 steps).
+- ``SR PID @ v``: the state-PID oracle's success rate (episodes that reach 500 steps);
+- ``SR planned @ v``: the same for ``PlannedOracle``, which drives around obstacles along a planned path when
+  no straight walk reaches the target (a check that the tracker can go wherever the target goes).
 
-Usage: python scripts/scene_table.py [--env ID ...] [--episodes 20] [--speeds 0.5 1.0 2.0] [--pictures docs/img]
+``hidden %`` is measured with the first oracle of ``--oracle``.
+Usage: python scripts/scene_table.py [--env ID ...] [--episodes 20] [--speeds 0.5 1.0 2.0] [--oracle both]
+       [--pictures docs/img]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import uc_evt_bench
+from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS
 from uc_evt_bench.oracle import StatePIDOracle
+from uc_evt_bench.world.navigation import PathPlanner
 from uc_evt_bench.world.terrain import elevation_levels
+from uc_evt_bench.world.tracker import TRACKER_RADIUS_M
 
 FIRST_SEED = 1000
+
+
+class PlannedOracle:
+    """The state-PID oracle, but around obstacles: when no straight walk joins it to the target, it drives along a
+    path planned over the tracker's free cells. Privileged (reads the world); it checks that the scene's navigation
+    lets a tracker go wherever the target goes, which the straight-line PID cannot show among clutter."""
+
+    privileged = True
+
+    def __init__(self, env):
+        self.world, self.pid = env.unwrapped.world, StatePIDOracle()
+
+    def reset(self, seed: int | None = None) -> None:
+        """Call after ``env.reset``: the layout (and so the planner) may be new."""
+        self.pid.reset()
+        self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
+
+    def act(self, observation, info) -> np.ndarray:
+        action = self.pid.act(observation, info)
+        t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
+        if self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
+            return action
+        path = self.planner.plan((t.x, t.y), (g.x, g.y))
+        if not path:
+            return action
+        wx, wy = path[1] if len(path) > 1 and math.hypot(path[0][0] - t.x, path[0][1] - t.y) < 0.3 else path[0]
+        err = math.degrees((math.atan2(wy - t.y, wx - t.x) - t.yaw + math.pi) % (2 * math.pi) - math.pi)
+        linear = max(float(action[0]), 0.6) if abs(err) < 30 else 0.2 if abs(err) < 60 else 0.0
+        return np.array([linear, np.clip(-err / ANGULAR_SCALE_DPS, -1.0, 1.0)], dtype=np.float32)
 
 
 def layout_stats(env) -> dict:
@@ -38,10 +75,10 @@ def layout_stats(env) -> dict:
     return {"levels": elevation_levels(grid.height_m, world.planner.free), "cover": float(grid.blocked[1:-1, 1:-1].mean())}
 
 
-def oracle_run(env_id: str, speed: float, episodes: int) -> dict:
-    """SR and hidden-step share of the oracle over ``episodes`` seeded episodes at target speed ``speed``."""
+def oracle_run(env_id: str, speed: float, episodes: int, planned: bool = False) -> dict:
+    """SR and hidden-step share of the oracle (or ``PlannedOracle``) over seeded episodes at target speed ``speed``."""
     env = gym.make(env_id, target_speed_mps=speed)
-    agent = StatePIDOracle()
+    agent = PlannedOracle(env) if planned else StatePIDOracle()
     success, hidden, steps, failed = 0, 0, 0, []
     for k in range(episodes):
         obs, info = env.reset(seed=FIRST_SEED + k)
@@ -82,21 +119,26 @@ def main() -> None:
     ap.add_argument("--env", nargs="+", default=uc_evt_bench.env_ids())
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.5, 1.0, 2.0])
+    ap.add_argument("--oracle", choices=["pid", "planned", "both"], default="both")
     ap.add_argument("--pictures", type=Path, default=None, help="folder to write one PNG per scene into")
     args = ap.parse_args()
     speeds = sorted(set(args.speeds) | {1.0})
+    kinds = {"pid": [False], "planned": [True], "both": [False, True]}[args.oracle]
+    cols = [(planned, v) for planned in kinds for v in speeds]
     print(f"oracle episodes per figure: {args.episodes}, seeds {FIRST_SEED}–{FIRST_SEED + args.episodes - 1}")
-    print("| scene | hidden % | levels | cover % | " + " | ".join(f"SR @ {v:.1f} m/s" for v in speeds) + " |")
-    print("|---|---:|---:|---:|" + "---:|" * len(speeds))
+    print("| scene | hidden % | levels | cover % | "
+          + " | ".join(f"SR {'planned' if pl else 'PID'} @ {v:.1f}" for pl, v in cols) + " |")
+    print("|---|---:|---:|---:|" + "---:|" * len(cols))
     for env_id in args.env:
-        runs = {v: oracle_run(env_id, v, args.episodes) for v in speeds}
-        base = runs[1.0]
-        srs = " | ".join(f"{runs[v]['SR']:.2f}" for v in speeds)
+        runs = {(pl, v): oracle_run(env_id, v, args.episodes, planned=pl) for pl, v in cols}
+        base = runs[(kinds[0], 1.0)]
+        srs = " | ".join(f"{runs[c]['SR']:.2f}" for c in cols)
         print(f"| {env_id} | {100 * base['hidden']:.1f} | {base['levels']} | {100 * base['cover']:.1f} | {srs} |",
               flush=True)
-        for v in speeds:
-            if runs[v]["failed"]:
-                print(f"<!-- {env_id} at {v} m/s failed (seed, step, reason): {runs[v]['failed']} -->", flush=True)
+        for (pl, v), r in runs.items():
+            if r["failed"]:
+                print(f"<!-- {env_id} {'planned' if pl else 'PID'} at {v} m/s failed (seed, step, reason): "
+                      f"{r['failed']} -->", flush=True)
         if args.pictures:
             args.pictures.mkdir(parents=True, exist_ok=True)
             picture(env_id, args.pictures)
