@@ -8,6 +8,7 @@ import pytest
 from uc_evt_bench.geometry import polar_to_bbox
 from uc_evt_bench.hievt.aligner import AlignerConfig, SemanticSpatialGoalAligner
 from uc_evt_bench.hievt.memory import DEFAULT_BANK, MemoryBank, MemoryEntry, correct, symbol_meaning
+from uc_evt_bench.task.instructions import TABLE4_PATH
 
 TALL = (0.5, 0.5, 0.2, 0.4)
 
@@ -59,7 +60,7 @@ def test_retrieval_replaces_only_when_iou_is_low(encoder):
 
 def test_default_bank_holds_no_table4_instruction():
     bank = json.loads(DEFAULT_BANK.read_text())["entries"]
-    table4 = json.loads((DEFAULT_BANK.parent / "table4.json").read_text())["instructions"]
+    table4 = json.loads(TABLE4_PATH.read_text())["instructions"]
     norm = lambda s: s.lower().strip(" .")  # noqa: E731
     assert not {norm(e["text"]) for e in bank} & {norm(i["text"]) for i in table4}
     for e in bank:

@@ -30,8 +30,9 @@ import numpy as np
 
 from uc_evt_bench.geometry import bbox_to_polar, polar_to_bbox
 from uc_evt_bench.hievt.goal import GoalRange
+from uc_evt_bench.task.instructions import TABLE4_PATH
 
-TABLE4 = Path(__file__).resolve().parents[2] / "envs_assets" / "aligner" / "table4.json"
+TABLE4 = TABLE4_PATH  # the env's own copy of the paper's Table 4
 
 
 def group_of(item: dict) -> str:

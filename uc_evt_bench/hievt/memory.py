@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
+from uc_evt_bench.assets import ASSETS
 from uc_evt_bench.geometry import Box, bbox_iou
 from uc_evt_bench.hievt.goal import Component, GoalRange, SpatialMeaning
 
-DEFAULT_BANK = Path(__file__).resolve().parents[2] / "envs_assets" / "aligner" / "memory_bank.json"
+DEFAULT_BANK = ASSETS / "aligner" / "memory_bank.json"
 
 
 def symbol_meaning(symbols: list[str] | tuple[str, ...], gr: GoalRange = GoalRange()) -> SpatialMeaning:
