@@ -57,7 +57,7 @@ class PlannedOracle:
     def act(self, observation, info) -> np.ndarray:
         action = self.pid.act(observation, info)
         t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
-        if self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
+        if info["rho"] < 250.0 or self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
             return action
         path = self.planner.plan((t.x, t.y), (g.x, g.y))
         if not path:
