@@ -108,7 +108,7 @@ def picture(env_id: str, out: Path) -> Path:
         obs, _r, term, trunc, info = env.step(agent.act(obs, info))
         if term or trunc:
             break
-    path = out / f"{env_id.split('-')[1].lower()}.png"
+    path = out / f"{gym.spec(env_id).kwargs['scene']}.png"  # the scene file's stem
     cv2.imwrite(str(path), cv2.cvtColor(env.render(), cv2.COLOR_RGB2BGR))
     env.close()
     return path
