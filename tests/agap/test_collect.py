@@ -1,0 +1,75 @@
+"""The collected dataset: Minari loads it, masks are byte-exact, episodes replay from their seeds, runs resume."""
+
+import gymnasium as gym
+import minari
+import numpy as np
+import pytest
+
+from uc_evt_bench.data.collect import CollectConfig, collect
+from uc_evt_bench.data.dataset import collection_config, datasets_root, episode_seeds, replay_masks
+from uc_evt_bench.data.episode import collect_episode
+from uc_evt_bench.data.records import goal_box, iou_reward
+
+
+def test_dataset_loads_with_the_recorded_fields(tiny_dataset):
+    ds = tiny_dataset
+    assert ds.total_steps >= 300 and ds.total_episodes == 5
+    assert episode_seeds(ds) == [7 + k for k in range(5)]
+    assert ds.storage.metadata["jpeg_encoding"] is False
+    assert collection_config(ds)["teacher"]["n_switches"] == 2
+    for ep in ds.iterate_episodes():
+        t = len(ep.rewards)
+        assert ep.observations["mask"].shape == (t + 1, 64, 64, 3) and ep.observations["mask"].dtype == np.uint8
+        assert ep.actions.shape == (t, 2) and np.abs(ep.actions).max() <= 1.0
+        for key in ("rho", "theta", "goal_rho", "goal_theta", "iou", "target_visible", "random_action"):
+            assert len(ep.infos[key]) == t + 1
+        goals = np.stack([ep.infos["goal_rho"], ep.infos["goal_theta"]], 1)
+        assert (goals[:, 0] > 200).all() and (goals[:, 0] < 600).all() and (np.abs(goals[:, 1]) < 25).all()
+        assert len(np.unique(goals, axis=0)) >= 2  # the goal switched within the episode
+        boxes = ep.observations["goal_box"]
+        np.testing.assert_allclose(boxes, [goal_box(r, th) for r, th in goals], atol=1e-6)
+        target = [None if np.isnan(b).any() else tuple(b) for b in ep.infos["target_bbox"]]
+        # r_t scores the box after the action against the goal the action was chosen for (equation 4)
+        np.testing.assert_allclose(ep.rewards, [iou_reward(tuple(boxes[k]), target[k + 1]) for k in range(t)],
+                                   atol=1e-5)
+
+
+def test_masks_are_byte_exact_and_episodes_replay_from_their_seeds(tiny_dataset, tiny):
+    ds, (_, config, env_kwargs) = tiny_dataset, tiny
+    env = ds.recover_environment()
+    assert env.unwrapped.max_steps == env_kwargs["max_steps"]
+    fresh = gym.make(config.env_id, **env_kwargs)
+    for ep, seed in zip(ds.iterate_episodes(), episode_seeds(ds)):
+        masks = ep.observations["mask"]
+        assert np.array_equal(replay_masks(env, seed, ep.actions), masks)  # the recorded actions reproduce it
+        if ep.id == 0:  # and storing lost nothing: the same episode run again gives the identical bytes
+            again = collect_episode(fresh, seed, config.teacher)
+            assert again.observations["mask"].tobytes() == masks.tobytes()
+            assert np.array_equal(again.actions, ep.actions)
+    env.close()
+    fresh.close()
+
+
+def test_collection_resumes_and_refuses_another_config(tiny_root, tiny, tmp_path):
+    dataset_id, config, env_kwargs = tiny
+    root = tmp_path / "resumed"
+    first = collect(100, 1, dataset_id, root, config, progress=False)
+    assert first.total_episodes == 2
+    grown = collect(200, 1, dataset_id, root, config, progress=False)
+    assert grown.total_episodes == 4 and episode_seeds(grown) == [7, 8, 9, 10]
+    with datasets_root(tiny_root):
+        reference = minari.load_dataset(dataset_id)
+        for ours, theirs in zip(grown.iterate_episodes(), reference.iterate_episodes(range(4))):
+            assert np.array_equal(ours.observations["mask"], theirs.observations["mask"])
+    with pytest.raises(ValueError, match="collected with"):
+        collect(300, 1, dataset_id, root, CollectConfig(env_kwargs=env_kwargs, base_seed=99), progress=False)
+
+
+def test_parallel_workers_write_the_same_episodes_in_order(tiny_root, tiny, tmp_path):
+    dataset_id, config, _ = tiny
+    ds = collect(100, 2, dataset_id, tmp_path, config, progress=False)
+    with datasets_root(tiny_root):
+        reference = minari.load_dataset(dataset_id)
+        for ours, theirs in zip(ds.iterate_episodes(), reference.iterate_episodes(range(ds.total_episodes))):
+            assert np.array_equal(ours.actions, theirs.actions)
+            assert np.array_equal(ours.observations["mask"], theirs.observations["mask"])

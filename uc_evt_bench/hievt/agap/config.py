@@ -1,0 +1,62 @@
+"""AGAP's configuration: the network (Tables 7–8), the algorithm (Table 7, equation 5) and a training run."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+
+@dataclass(frozen=True)
+class AGAPConfig:
+    """The network. The aligner's layers are the paper's (8×8-16 S4, 4×4-32 S2, FC 256); sizes here are the rest."""
+
+    obs_size: int = 64  # mask side [px]; the aligner's flatten size follows from it
+    feature_dim: int = 256  # aligner output = LSTM input = reward-head input (Table 7)
+    lstm_dim: int = 64  # LSTM hidden and output size, one layer (Table 7)
+    head_hidden: int = 64  # hidden width of the actor's and each critic's two FC layers
+    action_dim: int = 2  # [linear, angular], the env's order
+
+
+@dataclass(frozen=True)
+class CQLConfig:
+    """Goal-conditioned CQL-SAC. Defaults are the paper's where it gives them (lr, γ, batch, sequence length)."""
+
+    lr: float = 3e-5  # Adam, every network and the temperature (Table 7)
+    gamma: float = 0.99  # discount (Table 7)
+    batch_size: int = 128  # sequences per update (Table 7)
+    seq_len: int = 20  # transitions per sequence, the "LSTM update step" (Table 7)
+    tau: float = 0.005  # Polyak rate of the target critics
+    cql_weight: float = 5.0  # weight of the conservative term (CQL's min_q_weight)
+    cql_n_actions: int = 10  # actions of each kind (uniform, π(s), π(s')) in the log-sum-exp estimate
+    aux_weight: float = 1.0  # weight of the reward-regression MSE
+    init_alpha: float = 0.1  # initial entropy coefficient
+    learn_alpha: bool = True  # tune alpha towards the target entropy -action_dim (SAC v2)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run: data, budget, logging; ``agap`` and ``cql`` are the network and the algorithm."""
+
+    dataset_id: str = "ucevt/flexibleroom/noisy-pid-v0"
+    datasets_root: str | None = None  # Minari's datasets folder; None: $MINARI_DATASETS_PATH or ~/.minari/datasets
+    run_dir: str = "runs/agap"  # log.csv, curves.png, checkpoint.pt, policy.pt
+    updates: int = 20_000  # gradient updates in all
+    log_every: int = 50  # updates per CSV row (losses averaged over them)
+    eval_every: int = 1_000  # updates between evaluations (0: none)
+    eval_episodes: int = 4  # episodes per evaluation
+    eval_env_id: str = "UCEVT-FlexibleRoom-v0"
+    eval_max_steps: int = 500  # episode horizon of the evaluation env
+    checkpoint_every: int = 500  # updates between checkpoints (also written at the end)
+    seed: int = 0
+    threads: int = 1  # torch intra-op threads: 1 is fastest on a shared 2-core machine (measured), 2 when idle
+    agap: AGAPConfig = field(default_factory=AGAPConfig)
+    cql: CQLConfig = field(default_factory=CQLConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "TrainConfig":
+        known = {f.name for f in fields(cls)}
+        rest = {k: v for k, v in d.items() if k in known and k not in ("agap", "cql")}
+        return cls(**rest, agap=AGAPConfig(**d.get("agap", {})), cql=CQLConfig(**d.get("cql", {})))

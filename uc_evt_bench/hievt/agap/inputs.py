@@ -1,0 +1,35 @@
+"""Observation → network input: the mask as one grey plane and the goal box drawn as a second plane.
+
+The paper feeds the VFM mask and the spatial goal "at image level" to the aligner. The mask's colours are
+fixed per category (target white), so one luminance plane keeps them apart at a third of the memory: the
+target is 255, other people, obstacles, walls and vehicles 96–124, background 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+GREY_WEIGHTS = (77, 150, 29)  # BT.601 luma in 1/256ths: white stays exactly 255
+
+
+def grey(mask: np.ndarray) -> np.ndarray:
+    """(..., S, S, 3) uint8 mask → (..., S, S) uint8 luminance."""
+    m = mask.astype(np.uint16)
+    w = GREY_WEIGHTS
+    return ((m[..., 0] * w[0] + m[..., 1] * w[1] + m[..., 2] * w[2]) >> 8).astype(np.uint8)
+
+
+def goal_plane(boxes: torch.Tensor, size: int) -> torch.Tensor:
+    """(..., 4) normalised boxes (cx, cy, w, h) → (..., size, size) planes: 1 on pixels whose centre is inside."""
+    centres = (torch.arange(size, dtype=boxes.dtype, device=boxes.device) + 0.5) / size
+    cx, cy, w, h = boxes.unbind(-1)
+    inside_x = (centres - cx[..., None]).abs() <= w[..., None] / 2
+    inside_y = (centres - cy[..., None]).abs() <= h[..., None] / 2
+    return (inside_y[..., :, None] & inside_x[..., None, :]).to(boxes.dtype)
+
+
+def planes(grey_masks: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
+    """(..., S, S) uint8 grey masks and (..., 4) goal boxes → (..., 2, S, S) float input in [0, 1]."""
+    size = grey_masks.shape[-1]
+    return torch.stack([grey_masks.float() / 255.0, goal_plane(boxes.float(), size)], dim=-3)

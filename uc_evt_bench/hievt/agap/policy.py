@@ -1,0 +1,58 @@
+"""The AGAP policy at inference: aligner → LSTM (state carried over the episode) → actor mode; policy files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from uc_evt_bench.hievt.agap.config import AGAPConfig
+from uc_evt_bench.hievt.agap.inputs import grey, planes
+from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
+
+POLICY_FORMAT = "agap-policy-v1"
+
+
+class AGAPPolicy:
+    """``reset()`` at an episode start, then ``act(mask, goal_box)`` each step → ``[linear, angular]`` in [-1, 1]."""
+
+    def __init__(self, cfg: AGAPConfig, trunk: RecurrentTrunk, actor: TanhGaussianActor):
+        self.cfg, self.trunk, self.actor = cfg, trunk, actor
+        self.reset()
+
+    def reset(self) -> None:
+        self._state = None
+
+    @torch.no_grad()
+    def act(self, mask: np.ndarray, goal_box, deterministic: bool = True) -> np.ndarray:
+        """``mask``: the env's (S, S, 3) uint8 mask; ``goal_box``: the spatial goal (cx, cy, w, h), normalised."""
+        x = planes(torch.from_numpy(grey(mask))[None, None], torch.as_tensor(goal_box, dtype=torch.float32)[None, None])
+        _, h, self._state = self.trunk(x, self._state)
+        action, _ = self.actor(h[0, 0], deterministic=deterministic)
+        return action.numpy().astype(np.float32)
+
+    def to_dict(self) -> dict:
+        from dataclasses import asdict
+
+        return {"format": POLICY_FORMAT, "config": asdict(self.cfg), "trunk": self.trunk.state_dict(),
+                "actor": self.actor.state_dict()}
+
+    def save(self, path: str | Path) -> None:
+        torch.save(self.to_dict(), path)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "AGAPPolicy":
+        if d.get("format") != POLICY_FORMAT:
+            raise ValueError(f"not an AGAP policy file (format {d.get('format')!r}, expected {POLICY_FORMAT!r})")
+        cfg = AGAPConfig(**d["config"])
+        trunk, actor = RecurrentTrunk(cfg), TanhGaussianActor(cfg)
+        trunk.load_state_dict(d["trunk"])
+        actor.load_state_dict(d["actor"])
+        return cls(cfg, trunk.eval(), actor.eval())
+
+
+def load_policy(path: str | Path) -> AGAPPolicy:
+    """A policy file written by ``AGAPPolicy.save`` (or a training checkpoint's ``policy`` entry), weights only."""
+    d = torch.load(path, map_location="cpu", weights_only=True)
+    return AGAPPolicy.from_dict(d.get("policy", d))

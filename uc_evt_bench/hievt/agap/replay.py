@@ -1,0 +1,74 @@
+"""The offline dataset in memory (grey masks, goal boxes, IoUs, actions, rewards) and the sequence sampler."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import minari
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from uc_evt_bench.hievt.agap.inputs import grey
+
+
+@dataclass
+class SequenceBatch:
+    """B sequences of L transitions: L + 1 observations each, so every frame is encoded once."""
+
+    grey: torch.Tensor  # (B, L + 1, S, S) uint8
+    goal_box: torch.Tensor  # (B, L + 1, 4)
+    iou: torch.Tensor  # (B, L + 1) IoU of each observation with its goal: the reward head's target
+    action: torch.Tensor  # (B, L, 2)
+    reward: torch.Tensor  # (B, L) IoU after each action (equation 4)
+    terminated: torch.Tensor  # (B, L) bool
+
+
+class OfflineData:
+    """All episodes concatenated; per-observation arrays, with a zero pad where the last observation has no action."""
+
+    def __init__(self, grey_masks, goal_box, iou, action, reward, terminated, episode_start, episode_steps):
+        self.grey, self.goal_box, self.iou = grey_masks, goal_box, iou
+        self.action, self.reward, self.terminated = action, reward, terminated
+        self.episode_start, self.episode_steps = episode_start, episode_steps
+
+    @classmethod
+    def from_minari(cls, ds: minari.MinariDataset, progress: bool = False) -> "OfflineData":
+        g, box, iou, act, rew, term, starts, steps = [], [], [], [], [], [], [], []
+        offset = 0
+        for ep in tqdm(ds.iterate_episodes(), total=ds.total_episodes, desc="load", disable=not progress):
+            t = len(ep.rewards)
+            g.append(grey(ep.observations["mask"]))
+            box.append(ep.observations["goal_box"].astype(np.float32))
+            iou.append(np.asarray(ep.infos["iou"], dtype=np.float32))
+            act.append(np.concatenate([ep.actions, np.zeros((1, ep.actions.shape[1]))]).astype(np.float32))
+            rew.append(np.append(ep.rewards, 0.0).astype(np.float32))
+            term.append(np.append(ep.terminations, False))
+            starts.append(offset)
+            steps.append(t)
+            offset += t + 1
+        return cls(np.concatenate(g), np.concatenate(box), np.concatenate(iou), np.concatenate(act),
+                   np.concatenate(rew), np.concatenate(term), np.asarray(starts), np.asarray(steps))
+
+    @property
+    def total_steps(self) -> int:
+        return int(self.episode_steps.sum())
+
+    def sequence_starts(self, seq_len: int) -> np.ndarray:
+        """Every first-observation index of a window of ``seq_len`` transitions inside one episode.
+
+        Episodes shorter than ``seq_len`` give none; windows that end on a terminal step are included.
+        """
+        starts = [s + np.arange(t - seq_len + 1) for s, t in zip(self.episode_start, self.episode_steps)
+                  if t >= seq_len]
+        if not starts:
+            raise ValueError(f"no episode has {seq_len} steps: collect more data or shorten seq_len")
+        return np.concatenate(starts)
+
+    def sample(self, rng: np.random.Generator, starts: np.ndarray, batch_size: int, seq_len: int) -> SequenceBatch:
+        first = starts[rng.integers(len(starts), size=batch_size)]
+        obs = first[:, None] + np.arange(seq_len + 1)  # (B, L + 1)
+        tr = obs[:, :-1]
+        return SequenceBatch(torch.from_numpy(self.grey[obs]), torch.from_numpy(self.goal_box[obs]),
+                             torch.from_numpy(self.iou[obs]), torch.from_numpy(self.action[tr]),
+                             torch.from_numpy(self.reward[tr]), torch.from_numpy(self.terminated[tr]))

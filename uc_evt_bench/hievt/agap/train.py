@@ -1,0 +1,163 @@
+"""Train AGAP offline on the teacher dataset: progress bar, periodic evaluation, CSV log, curves, checkpoints.
+
+    python -m uc_evt_bench.hievt.agap.train --run-dir runs/agap --updates 20000
+
+A run directory holds ``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything needed to resume) and
+``policy.pt`` (the inference policy). Running again with the same ``--run-dir`` resumes from the checkpoint
+(``--updates`` may grow); the network, algorithm, dataset and seed must be those of the checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import os
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import minari
+import numpy as np
+import torch
+from tqdm import tqdm
+
+import uc_evt_bench  # noqa: F401  (registers the envs)
+from uc_evt_bench.data.dataset import datasets_root
+from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
+from uc_evt_bench.hievt.agap.cql import CQLSAC
+from uc_evt_bench.hievt.agap.evaluate import evaluate
+from uc_evt_bench.hievt.agap.plot import plot_curves
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy
+from uc_evt_bench.hievt.agap.replay import OfflineData
+
+CHECKPOINT_FORMAT = "agap-checkpoint-v1"
+LOSS_KEYS = ("bellman", "cql", "aux_mse", "actor", "alpha", "q_data", "entropy")
+EVAL_KEYS = ("eval_AR", "eval_EL", "eval_SR", "eval_iou")
+COLUMNS = ("update", "wall_s", *LOSS_KEYS, *EVAL_KEYS)
+MUST_MATCH = ("dataset_id", "seed", "agap", "cql")  # what a resumed run may not change
+
+
+def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
+    with datasets_root(cfg.datasets_root):
+        return OfflineData.from_minari(minari.load_dataset(cfg.dataset_id), progress=progress)
+
+
+def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = True) -> Path:
+    """Run (or resume) the training run ``cfg.run_dir`` up to ``cfg.updates`` updates; returns the run dir."""
+    run = Path(cfg.run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(cfg.threads)
+    algo, rng = CQLSAC(cfg.agap, cfg.cql, cfg.seed), np.random.default_rng(cfg.seed)
+    done, wall0 = 0, 0.0
+    if (run / "checkpoint.pt").exists():
+        done, wall0 = _resume(run / "checkpoint.pt", cfg, algo, rng)
+    data = data if data is not None else load_data(cfg, progress)
+    if data.grey.shape[-1] != cfg.agap.obs_size:
+        raise ValueError(f"the dataset's masks are {data.grey.shape[-1]} px, the network expects {cfg.agap.obs_size}")
+    starts = data.sequence_starts(cfg.cql.seq_len)
+    env = (gym.make(cfg.eval_env_id, max_steps=cfg.eval_max_steps, max_episode_steps=cfg.eval_max_steps)
+           if cfg.eval_every else None)
+    policy = AGAPPolicy(cfg.agap, algo.trunk, algo.actor)
+    log = _CSVLog(run / "log.csv")
+    t0 = time.perf_counter() - wall0
+    if done == 0 and cfg.eval_every:
+        log.write({"update": 0, "wall_s": 0.0, **evaluate(env, policy.reset, policy.act, cfg.eval_episodes)})
+    sums: dict[str, float] = {}
+    bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
+    for u in range(done + 1, cfg.updates + 1):
+        for k, v in algo.update(data.sample(rng, starts, cfg.cql.batch_size, cfg.cql.seq_len)).items():
+            sums[k] = sums.get(k, 0.0) + v
+        bar.update()
+        evaluating = bool(cfg.eval_every) and u % cfg.eval_every == 0
+        if u % cfg.log_every == 0 or evaluating or u == cfg.updates:
+            row = {"update": u, "wall_s": time.perf_counter() - t0, **{k: v / (u - log.last) for k, v in sums.items()}}
+            if evaluating:
+                row.update(evaluate(env, policy.reset, policy.act, cfg.eval_episodes))
+            log.write(row)
+            bar.set_postfix(bellman=f"{row['bellman']:.3g}", cql=f"{row['cql']:.3g}",
+                            **({"iou": f"{row['eval_iou']:.3f}"} if evaluating else {}))
+            sums = {}
+        if u % cfg.checkpoint_every == 0 or u == cfg.updates:
+            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0)
+        if evaluating or u == cfg.updates:
+            plot_curves(run / "log.csv", run / "curves.png")
+    bar.close()
+    if env is not None:
+        env.close()
+    return run
+
+
+def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator) -> tuple[int, float]:
+    ck = torch.load(path, map_location="cpu", weights_only=True)
+    if ck.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{path} is not an AGAP checkpoint")
+    mine, theirs = cfg.to_dict(), ck["config"]
+    changed = [k for k in MUST_MATCH if mine[k] != theirs[k]]
+    if changed:
+        raise ValueError(f"{path} was trained with other {', '.join(changed)}: {[theirs[k] for k in changed]}; "
+                         "use another --run-dir")
+    algo.load_state_dict(ck["algo"])
+    rng.bit_generator.state = ck["rng"]
+    torch.set_rng_state(ck["torch_rng"])
+    return int(ck["update"]), float(ck["wall_s"])
+
+
+def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, update: int, wall_s: float) -> None:
+    ck = {"format": CHECKPOINT_FORMAT, "config": cfg.to_dict(), "update": update, "wall_s": wall_s,
+          "algo": algo.state_dict(), "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+          "policy": policy.to_dict()}
+    for name, obj in (("checkpoint.pt", ck), ("policy.pt", policy.to_dict())):
+        tmp = run / f".{name}.tmp"
+        torch.save(obj, tmp)
+        os.replace(tmp, run / name)  # a kill mid-write never leaves a broken checkpoint
+
+
+class _CSVLog:
+    """Appends rows to log.csv (header once); ``last`` is the update of the last row."""
+
+    def __init__(self, path: Path):
+        self.path, self.last = path, 0
+        if path.exists():
+            with open(path, newline="") as f:
+                rows = list(csv.DictReader(f))
+            self.last = int(rows[-1]["update"]) if rows else 0
+        else:
+            with open(path, "w", newline="") as f:
+                csv.writer(f).writerow(COLUMNS)
+
+    def write(self, row: dict) -> None:
+        with open(self.path, "a", newline="") as f:
+            csv.writer(f).writerow(["" if row.get(c) is None else row[c] for c in COLUMNS])
+        self.last = int(row["update"])
+
+
+def _add_fields(p: argparse.ArgumentParser, cls, prefix: str = "") -> None:
+    for f in dataclasses.fields(cls):
+        if f.name in ("agap", "cql"):
+            continue
+        default = f.default
+        kind = {bool: lambda s: s.lower() in ("1", "true", "yes"), type(None): str}.get(type(default), type(default))
+        p.add_argument(f"--{prefix}{f.name.replace('_', '-')}", type=kind, default=default, dest=prefix + f.name,
+                       help=f"(default {default})")
+
+
+def parse_args(argv: list[str] | None = None) -> TrainConfig:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    _add_fields(p, TrainConfig)
+    _add_fields(p, CQLConfig)
+    _add_fields(p, AGAPConfig)
+    a = vars(p.parse_args(argv))
+    pick = lambda cls: {f.name: a[f.name] for f in dataclasses.fields(cls) if f.name in a}  # noqa: E731
+    return TrainConfig(**{k: v for k, v in pick(TrainConfig).items() if k not in ("agap", "cql")},
+                       agap=AGAPConfig(**pick(AGAPConfig)), cql=CQLConfig(**pick(CQLConfig)))
+
+
+def main(argv: list[str] | None = None) -> None:
+    cfg = parse_args(argv)
+    run = train(cfg)
+    print(f"run: {run} (log.csv, curves.png, checkpoint.pt, policy.pt)")
+
+
+if __name__ == "__main__":
+    main()
