@@ -1,0 +1,63 @@
+"""``python -m uc_evt_bench.leaderboard verify PATH... | build [DIR] | record ...`` (docs/leaderboard.md).
+
+- ``verify PATH...``: each PATH is a submission folder or a folder of them
+  (``leaderboard/``); prints what is wrong and where; exit 1 if any is rejected.
+- ``build [DIR]``: writes DIR/README.md, leaderboard.csv and the plots (DIR: ``leaderboard``).
+- ``record ...``: the video and trace recorder, ``python -m uc_evt_bench.video``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from uc_evt_bench.leaderboard.build import BuildRefused, build
+from uc_evt_bench.leaderboard.verify import submission_folders, verify
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m uc_evt_bench.leaderboard", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    v = sub.add_parser("verify", help="check submissions: schema, protocol seeds, recomputed aggregates, replays")
+    v.add_argument("paths", nargs="+", type=Path, help="submission folders, or folders holding them")
+    v.add_argument("--replay", type=int, default=3, metavar="N",
+                   help="episodes replayed per results file when the agent is installed (0: none; default 3)")
+    v.add_argument("--replay-seed", type=int, default=None, help="draws the replayed sample (default: fresh)")
+    b = sub.add_parser("build", help="write README.md, leaderboard.csv and the plots")
+    b.add_argument("folder", nargs="?", type=Path, default=Path("leaderboard"))
+    sub.add_parser("record", help="videos and traces of chosen episodes (python -m uc_evt_bench.video --help)",
+                   add_help=False)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["record"]:
+        from uc_evt_bench.video import main as record
+
+        return record(argv[1:])
+    args = parser().parse_args(argv)
+    if args.command == "verify":
+        folders = [f for path in args.paths for f in submission_folders(path)]
+        if not folders:
+            print("error: no submission folder found", file=sys.stderr)
+            return 1
+        reports = [verify(f, args.replay, args.replay_seed) for f in folders]
+        for r in reports:
+            print(r.summary())
+        rejected = sum(not r.accepted for r in reports)
+        print(f"{len(reports) - rejected} accepted, {rejected} rejected")
+        return 1 if rejected else 0
+    try:
+        built = build(args.folder)
+    except BuildRefused as e:
+        print(f"error: the build needs every submission to pass verify:\n{e}", file=sys.stderr)
+        return 1
+    for path in (built.readme, built.csv, *built.plots):
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
