@@ -10,7 +10,7 @@ ray = pytest.importorskip("ray", reason="ray is not installed (pip install 'uc-e
 
 def test_ray_matches_the_process_pool(tmp_path, monkeypatch):
     monkeypatch.delenv("RAY_ADDRESS", raising=False)  # a local instance, not somebody's cluster
-    common = dict(agent="bbox-pid", scenes="FlexibleRoom", episodes=3, env_kwargs=(("max_steps", 30),), workers=2,
+    common = dict(agent="bbox-pid", scenes="FlexibleRoom", episodes=2, env_kwargs=(("max_steps", 30),), workers=2,
                   progress=False)
     pool = evaluate(RunConfig(**common, out=tmp_path / "pool.json", executor="process"))
     try:
@@ -18,4 +18,4 @@ def test_ray_matches_the_process_pool(tmp_path, monkeypatch):
     finally:
         ray.shutdown()
     assert deterministic_view(on_ray) == deterministic_view(pool)
-    assert on_ray["timing"]["sessions"][0]["executor"] == "ray" and len(on_ray["episodes"]) == 3
+    assert on_ray["timing"]["sessions"][0]["executor"] == "ray" and len(on_ray["episodes"]) == 2

@@ -21,3 +21,23 @@ def format_table(doc: dict) -> str:
     line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
     done = "" if doc["complete"] else f"  (incomplete: {len(doc['episodes'])}/{doc['n_expected']} episodes)"
     return "\n".join([title + done, line(head), line(tuple("-" * w for w in widths)), *map(line, rows)])
+
+
+def markdown_table(docs: list[dict]) -> str:
+    """One row per results file, one column per aggregate key, cells AR/EL/SR as in the paper's tables."""
+    keys = list(dict.fromkeys(k for doc in docs for k in doc["aggregates"]))
+    short = [k.replace("UCEVT-", "").replace("-v0", "") for k in keys]
+    lines = ["| agent | " + " | ".join(short) + " |", "|---" * (len(keys) + 1) + "|"]
+    for doc in docs:
+        name = doc["agent"]["spec"] + (" (privileged)" if doc["agent"]["privileged"] else "")
+        cells = [(lambda a: f"{a['AR']:.0f}/{a['EL']:.0f}/{a['SR']:.2f}")(doc["aggregates"][k])
+                 if k in doc["aggregates"] else "" for k in keys]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # python -m uc_evt_bench.runner.table docs/results/*.json
+    import json
+    import sys
+
+    print(markdown_table([json.loads(open(p).read()) for p in sys.argv[1:]]))
