@@ -1,0 +1,54 @@
+"""build: deterministic tables, plots that exist, refusal on a rejected submission, the committed board rebuilds."""
+
+import shutil
+
+import pytest
+
+from conftest import REPO, edit
+from uc_evt_bench.leaderboard.__main__ import main
+from uc_evt_bench.leaderboard.build import CSV, PLOTS, README, BuildRefused, build
+from uc_evt_bench.leaderboard.verify import submission_folders
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_build_is_deterministic_and_the_plots_are_non_empty(board, tmp_path):
+    first, second = tmp_path / "a", tmp_path / "b"
+    for folder in (first, second):
+        shutil.copytree(board, folder)
+        built = build(folder)
+    for name in (README, CSV):
+        assert (first / name).read_bytes() == (second / name).read_bytes()
+    for png in built.plots:
+        data = png.read_bytes()
+        assert data.startswith(PNG_SIGNATURE) and len(data) > 5000  # a drawn figure, not an empty canvas
+    readme = (first / README).read_text()
+    # Privileged and partial rows are listed apart, link their folders, and show intervals.
+    assert "[state-pid](state-pid/) | privileged (reads ground truth); partial: 2 episodes per condition" in readme
+    assert "[bbox-pid](bbox-pid/)" in readme and "<sub>SR [" in readme
+    assert "## Reference: the paper's figures (UnrealCV, not comparable row for row)" in readme
+    assert "| Ours (HIEVT) | 50 | 278/500/1.0 |" in readme
+    assert [f"![{t}]({p})" for t, p in (("SR per scene", PLOTS["sr_per_scene"]),)][0] in readme
+
+
+def test_the_cli_builds_and_refuses_a_rejected_submission(board, tmp_path, capsys):
+    folder = tmp_path / "leaderboard"
+    shutil.copytree(board, folder)
+    assert main(["build", str(folder)]) == 0
+    edit(folder / "random" / "main.json", lambda d: d["aggregates"]["UCEVT-ParkingLot-v0"].update(AR=1e3))
+    with pytest.raises(BuildRefused, match=r"random/main.json: aggregates\['UCEVT-ParkingLot-v0'\].AR"):
+        build(folder)
+    assert main(["build", str(folder)]) == 1
+
+
+def test_the_committed_leaderboard_rebuilds_byte_for_byte(tmp_path):
+    committed = REPO / "leaderboard"
+    if not submission_folders(committed):
+        pytest.skip("no submissions committed yet")
+    copy = tmp_path / "leaderboard"
+    shutil.copytree(committed, copy)
+    for name in (README, CSV):
+        (copy / name).unlink()
+    build(copy)
+    for name in (README, CSV):
+        assert (copy / name).read_bytes() == (committed / name).read_bytes(), f"leaderboard/{name} is stale: rebuild it"

@@ -1,0 +1,123 @@
+"""verify accepts a real submission and rejects each tampering with its reason and place."""
+
+import json
+
+import pytest
+
+from conftest import edit, metadata
+from uc_evt_bench.leaderboard.__main__ import main
+from uc_evt_bench.leaderboard.verify import verify
+
+
+def reasons(folder, **kwargs) -> str:
+    report = verify(folder, **{"replays": 0, **kwargs})
+    assert not report.accepted, report.summary()
+    return "\n".join(map(str, report.problems))
+
+
+def test_a_valid_submission_passes_with_replays(board):
+    report = verify(board / "bbox-pid", replays=2, replay_seed=0)
+    assert report.accepted, report.summary()
+    assert report.partial  # 2 episodes of 30 steps: shown, never ranked
+    assert sum("replayed episodes" in n for n in report.notes) == 2  # main.json and speed.json
+
+
+def test_cli_verifies_every_folder_of_a_leaderboard(board, capsys):
+    assert main(["verify", str(board), "--replay", "0"]) == 0
+    assert "3 accepted, 0 rejected" in capsys.readouterr().out
+
+
+def test_an_edited_aggregate_is_rejected(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: d["aggregates"]["UCEVT-FlexibleRoom-v0"].update(SR=0.99))
+    assert "main.json: aggregates['UCEVT-FlexibleRoom-v0'].SR: reported 0.99, recomputed 1.0" in reasons(sub)
+
+
+def test_a_dropped_episode_is_rejected_even_with_recomputed_aggregates(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "speed.json", lambda d: d["episodes"].pop(3), recompute=True)
+    assert "speed.json: episodes: 1 of the protocol's 6 episodes are missing: UCEVT-FlexibleRoom-v0 [speed=1.0] " \
+           "seed 1000001" in reasons(sub)
+
+
+def test_a_duplicated_seed_is_rejected(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: d["episodes"].insert(1, dict(d["episodes"][0])), recompute=True)
+    assert "main.json: episodes[1]: duplicated episode: UCEVT-FlexibleRoom-v0 [default] seed 1000000 is also " \
+           "episodes[0]" in reasons(sub)
+
+
+def test_a_changed_return_is_rejected_by_the_aggregates(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}))
+    assert "aggregates['UCEVT-ParkingLot-v0'].AR: reported" in reasons(sub)
+
+
+def test_a_changed_return_with_recomputed_aggregates_is_caught_by_the_replay(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
+         recompute=True)
+    text = reasons(sub, replays=100, replay_seed=0)  # every episode
+    assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
+
+
+def test_a_wrong_schema_version_is_rejected(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "speed.json", lambda d: d.update(schema_version=2))
+    assert "speed.json: schema_version: is 2; this verifier reads schema_version 1" in reasons(sub)
+
+
+def test_a_partial_run_does_not_pass_as_a_full_protocol_run(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "submission.json", lambda m: m.update(partial=False))
+    assert "main.json: is not a full 'main' protocol run (2 episodes per condition, not 50; 2 of the protocol's " \
+           "10 scenes; env arguments {'max_steps': 30})" in reasons(sub)
+
+
+def test_other_seeds_are_rejected(board, copy_of):
+    sub = copy_of(board / "random")
+    edit(sub / "main.json", lambda d: [r.update(seed=r["seed"] + 7) for r in d["episodes"]], recompute=True)
+    text = reasons(sub)
+    assert "episodes[0]: UCEVT-FlexibleRoom-v0 [default] seed 1000007 is not an episode of this run" in text
+    assert "4 of the protocol's 4 episodes are missing" in text
+
+
+def test_metadata_that_disagrees_with_the_results_is_rejected(board, copy_of):
+    sub = copy_of(board / "state-pid")
+    edit(sub / "submission.json", lambda m: m.update(privileged=False, package_version="9.9"))
+    text = reasons(sub)
+    assert "speed.json: agent.privileged: is True, submission.json says False" in text
+    assert "speed.json: versions.uc-evt-bench: is '0.1.0', submission.json says '9.9'" in text
+
+
+@pytest.mark.parametrize("change, reason", [
+    (lambda m: m.pop("authors"), "missing field 'authors'"),
+    (lambda m: m.update(results={"main": "../main.json"}), "results.main: must be a file name in the folder"),
+    (lambda m: m.update(results={"chase": "main.json"}), "results.chase: unknown protocol"),
+    (lambda m: m.update(metadata_version=3), "metadata_version: is 3; this verifier knows version 1"),
+])
+def test_bad_metadata_is_rejected(board, copy_of, change, reason):
+    sub = copy_of(board / "random")
+    edit(sub / "submission.json", change)
+    assert reason in reasons(sub)
+
+
+def test_a_trace_of_another_episode_is_rejected(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "traces.json", lambda t: t["episodes"][0].update({"return": 1.0}))
+    assert "traces.json: episodes[0]: the trace has length 30 and return 1.0" in reasons(sub)
+
+
+def test_an_unreadable_file_and_a_missing_folder_file_are_named(board, copy_of, tmp_path):
+    sub = copy_of(board / "random")
+    (sub / "main.json").write_text("{not json")
+    assert "random/main.json: not readable JSON" in reasons(sub)
+    (tmp_path / "empty").mkdir()
+    assert "empty/submission.json: file not found" in reasons(tmp_path / "empty")
+
+
+def test_metadata_helper_matches_the_documented_fields():
+    from uc_evt_bench.leaderboard.schema import METADATA_FIELDS
+
+    assert set(metadata("x", False, {})) == set(METADATA_FIELDS) - {"traces", "notes"}
+    json.dumps(metadata("x", False, {}))

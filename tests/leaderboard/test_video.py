@@ -1,0 +1,47 @@
+"""The recorder: a short episode as MP4 and GIF, read back; its replay is the runner's episode."""
+
+import cv2
+from PIL import Image
+
+from conftest import SHORT
+from uc_evt_bench.runner.evaluate import RunConfig, evaluate
+from uc_evt_bench.runner.results import deterministic_view
+from uc_evt_bench.video import main
+
+
+def test_a_short_video_is_written_and_reads_back_with_opencv(tmp_path, capsys):
+    out = tmp_path / "videos"
+    results = tmp_path / "res.json"
+    evaluate(RunConfig(agent="bbox-pid", scenes="FlexibleRoom", episodes=1, env_kwargs=(("max_steps", 20),),
+                       executor="serial", out=results, progress=False))
+    code = main(["--agent", "bbox-pid", "--episodes", "0", "--env-kwargs", '{"max_steps": 20}', "--out", str(out),
+                 "--gif", "--gif-steps", "5:14", "--results", str(results), "--trace", str(tmp_path / "t.json")])
+    assert code == 0, capsys.readouterr().err
+    assert "(matches the results file)" in capsys.readouterr().err
+    video = cv2.VideoCapture(str(out / "UCEVT-FlexibleRoom-v0_default_seed1000000.mp4"))
+    frames = []
+    while True:
+        ok, frame = video.read()
+        if not ok:
+            break
+        frames.append(frame)
+    assert len(frames) == 21  # the reset and 20 steps, one frame each
+    assert frames[0].shape == (296, 768, 3)  # RGB | mask with goal box | map, over a caption
+    gif = Image.open(out / "UCEVT-FlexibleRoom-v0_default_seed1000000.gif")
+    assert gif.n_frames == 10 and gif.size == (384, 148)
+
+
+def test_recording_does_not_change_the_episode(tmp_path):
+    """The record played through the recorder (rendering every step) equals the runner's."""
+    from uc_evt_bench.runner.loading import build, resolve
+    from uc_evt_bench.runner.protocols import make_jobs
+    from uc_evt_bench.video import record_episode
+
+    doc = evaluate(RunConfig(agent="random", protocol="speed", episodes=1, env_kwargs=SHORT, executor="serial",
+                             out=tmp_path / "r.json", progress=False))
+    spec = resolve("random")
+    for job, stored in zip(make_jobs("speed", episodes=1, env_kwargs=SHORT), doc["episodes"]):
+        frames = []
+        record, trace = record_episode(build(spec), "random", job, "speed", [lambda step, f: frames.append(step)])
+        assert deterministic_view({"episodes": [record]}) == deterministic_view({"episodes": [stored]})
+        assert frames == list(range(record["length"] + 1)) and len(trace["target_box"]) == record["length"] + 1
