@@ -53,16 +53,22 @@ class PlannedOracle:
         """Call after ``env.reset``: the layout (and so the planner) may be new."""
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
+        self.path, self.replan = [], 0
 
     def act(self, observation, info) -> np.ndarray:
         action = self.pid.act(observation, info)
         t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
         if info["rho"] < 250.0 or self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
             return action
-        path = self.planner.plan((t.x, t.y), (g.x, g.y))
+        if self.replan <= 0 or not self.path:  # Dijkstra over the whole grid: every 5th step is enough
+            self.path, self.replan = self.planner.plan((t.x, t.y), (g.x, g.y)) or [], 5
+        self.replan -= 1
+        while len(self.path) > 1 and math.hypot(self.path[0][0] - t.x, self.path[0][1] - t.y) < 0.3:
+            self.path.pop(0)
+        path = self.path
         if not path:
             return action
-        wx, wy = path[1] if len(path) > 1 and math.hypot(path[0][0] - t.x, path[0][1] - t.y) < 0.3 else path[0]
+        wx, wy = path[0]
         err = math.degrees((math.atan2(wy - t.y, wx - t.x) - t.yaw + math.pi) % (2 * math.pi) - math.pi)
         linear = max(float(action[0]), 0.6) if abs(err) < 30 else 0.2 if abs(err) < 60 else 0.0
         return np.array([linear, np.clip(-err / ANGULAR_SCALE_DPS, -1.0, 1.0)], dtype=np.float32)

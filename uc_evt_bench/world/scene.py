@@ -62,6 +62,8 @@ class SceneSpec:
     random_kinds: tuple[str, ...] = ()  # kinds the random layout draws from; empty: all
     clear_m: float = 0.6  # least gap between a random piece and any fixed obstacle [m]
     floor_margin_m: float = 1.0  # how far the floor reaches past the scene's edge [m]
+    wall_segment_m: float = 0.0  # draw perimeter walls in pieces at most this long (0: whole); long thin boxes
+    # are the renderer's costliest, their triangles' bounding boxes span the image
     textures: tuple[str, ...] = ()  # grey patterns in envs_assets/textures tinted onto floor and walls; empty: none
 
     @classmethod
@@ -111,8 +113,9 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
         h = spec.wall_height_m / 2
         for cx, cy, hx, hy in ((0, sy / 2, sx / 2 + _WALL_T, _WALL_T / 2), (0, -sy / 2, sx / 2 + _WALL_T, _WALL_T / 2),
                                (sx / 2, 0, _WALL_T / 2, sy / 2), (-sx / 2, 0, _WALL_T / 2, sy / 2)):
-            walls.append(_box(client, (cx, cy, h), (hx, hy, h), 0.0, [wall_rgb]))
-            cat[walls[-1]] = categories.WALL
+            for px, py, qx, qy in _segments(cx, cy, hx, hy, spec.wall_segment_m):
+                walls.append(_box(client, (px, py, h), (qx, qy, h), 0.0, [wall_rgb]))
+                cat[walls[-1]] = categories.WALL
             rasterise_box(grid, (cx, cy), (hx, hy), 0.0)
     if spec.textures:  # one grey pattern for the floor, one for the walls, tinted by their colours
         for bodies in ([floor], walls):
@@ -159,6 +162,14 @@ def _place(client, spec: SceneSpec, grid: OccupancyGrid, kinds, pieces, pick, ca
         for dx, dy, z, hx, hy, hz in fk.parts:
             if z - hz < _OVERHEAD_M and fk.category != "background":
                 rasterise_box(grid, (x + c * dx - s * dy, y + s * dx + c * dy), (hx, hy), yaw)
+
+
+def _segments(cx, cy, hx, hy, most_m):
+    """A wall box (centre, half extents) cut along its long side into equal pieces at most ``most_m`` long."""
+    n = max(1, math.ceil(2 * max(hx, hy) / most_m)) if most_m > 0 else 1
+    if hx >= hy:
+        return [(cx - hx + (2 * k + 1) * hx / n, cy, hx / n, hy) for k in range(n)]
+    return [(cx, cy - hy + (2 * k + 1) * hy / n, hx, hy / n) for k in range(n)]
 
 
 def _static_pieces(spec: SceneSpec, rng) -> list:

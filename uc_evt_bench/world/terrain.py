@@ -21,7 +21,7 @@ from uc_evt_bench.world import categories
 from uc_evt_bench.world.navigation import OccupancyGrid
 
 MAX_SLOPE = 0.8  # steepest stairs or ramp: rise over run (a 0.2 m cell then climbs at most 0.16 m)
-STEP_RISE_M = 0.18  # target rise of one drawn step
+STEP_RISE_M = 0.3  # rise of one drawn step (the grid itself rises linearly); few steps: every box costs render time
 _AXES = {"+x": (0, 1), "-x": (0, -1), "+y": (1, 1), "-y": (1, -1)}  # (axis index, sign) of the rising direction
 
 
