@@ -30,7 +30,8 @@ def plot_curves(log_path: str | Path, out_path: str | Path) -> None:
                 ax.plot(*zip(*pts), marker="." if title in ("evaluation", "episode") else None, label=key)
         ax.set_title(title)
         ax.set_xlabel("update")
-        ax.legend(fontsize=7)
+        if ax.lines:
+            ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out_path, dpi=90)
     plt.close(fig)

@@ -80,7 +80,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
             sums = {}
         if u % cfg.checkpoint_every == 0 or u == cfg.updates:
             _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0)
-        if evaluating or u == cfg.updates:
+        if cfg.plot and (evaluating or u == cfg.updates):
             plot_curves(run / "log.csv", run / "curves.png")
     bar.close()
     if env is not None:

@@ -1,0 +1,93 @@
+"""Tiny training runs on the tiny dataset: logs, curves, checkpoints, exact resume, save → load → same actions."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
+from uc_evt_bench.hievt.agap.cql import CQLSAC
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
+from uc_evt_bench.hievt.agap.replay import OfflineData
+from uc_evt_bench.hievt.agap.train import parse_args, train
+
+SMALL = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3)
+
+
+@pytest.fixture(scope="module")
+def data(tiny_root):
+    from uc_evt_bench.data.dataset import datasets_root
+    import minari
+
+    with datasets_root(tiny_root):
+        return OfflineData.from_minari(minari.load_dataset("test/flexibleroom/tiny-v0"))
+
+
+def _cfg(tmp_path, name, **kw):
+    base = dict(dataset_id="test/flexibleroom/tiny-v0", run_dir=str(tmp_path / name), updates=4, log_every=2,
+                eval_every=0, checkpoint_every=2, plot=False, cql=SMALL)
+    return TrainConfig(**{**base, **kw})
+
+
+def test_sequences_stay_inside_episodes(data):
+    starts = data.sequence_starts(8)
+    batch = data.sample(np.random.default_rng(0), starts, 64, 8)
+    assert batch.grey.shape == (64, 9, 64, 64) and batch.action.shape == (64, 8, 2) and batch.iou.shape == (64, 9)
+    ends = data.episode_start + data.episode_steps  # index of each episode's last observation
+    for s in starts:
+        e = np.searchsorted(data.episode_start, s, side="right") - 1
+        assert data.episode_start[e] <= s and s + 8 <= ends[e]
+
+
+def test_a_tiny_run_logs_evaluates_plots_and_checkpoints(tmp_path, data):
+    cfg = _cfg(tmp_path, "run", updates=6, log_every=4, eval_every=6, eval_episodes=1, eval_max_steps=15,
+               checkpoint_every=3, plot=True)
+    run = train(cfg, data=data, progress=False)
+    with open(run / "log.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["update"]) for r in rows] == [0, 4, 6]
+    assert all(math.isfinite(float(r["bellman"])) and math.isfinite(float(r["cql"])) for r in rows[1:])
+    assert [r["eval_iou"] != "" for r in rows] == [True, False, True]
+    assert float(rows[0]["eval_EL"]) == 15.0
+    assert (run / "curves.png").stat().st_size > 1000
+    ck = torch.load(run / "checkpoint.pt", weights_only=True)
+    assert ck["update"] == 6 and ck["config"]["cql"]["batch_size"] == 4
+
+
+def test_resume_continues_exactly_and_refuses_another_config(tmp_path, data):
+    straight = train(_cfg(tmp_path, "straight", updates=4), data=data, progress=False)
+    train(_cfg(tmp_path, "resumed", updates=2), data=data, progress=False)
+    resumed = train(_cfg(tmp_path, "resumed", updates=4), data=data, progress=False)
+    a = torch.load(straight / "checkpoint.pt", weights_only=True)["algo"]
+    b = torch.load(resumed / "checkpoint.pt", weights_only=True)["algo"]
+    for name in ("trunk", "actor", "critic", "critic_target"):
+        for key in a[name]:
+            assert torch.equal(a[name][key], b[name][key]), (name, key)
+    with open(resumed / "log.csv", newline="") as f:
+        assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 4]
+    with pytest.raises(ValueError, match="cql"):
+        train(_cfg(tmp_path, "resumed", updates=6, cql=CQLConfig(batch_size=8, seq_len=8)), data=data, progress=False)
+
+
+def test_save_load_gives_identical_actions(tmp_path, data):
+    algo = CQLSAC(AGAPConfig(), SMALL, seed=3)
+    batch = data.sample(np.random.default_rng(0), data.sequence_starts(8), 4, 8)
+    algo.update(batch)
+    policy = AGAPPolicy(AGAPConfig(), algo.trunk, algo.actor)
+    policy.save(tmp_path / "policy.pt")
+    loaded = load_policy(tmp_path / "policy.pt")  # torch.load(weights_only=True) inside
+    masks = np.repeat(data.grey[:12, :, :, None], 3, axis=-1)  # grey → any 3-channel mask with the same grey
+    for p in (policy, loaded):
+        p.reset()
+    for k in range(12):  # the LSTM state is carried: 12 steps in a row must agree, not only the first
+        assert np.array_equal(policy.act(masks[k], data.goal_box[k]), loaded.act(masks[k], data.goal_box[k]))
+
+
+def test_cli_flags_fill_the_configs():
+    cfg = parse_args(["--updates", "7", "--lr", "1e-4", "--lstm-dim", "32", "--learn-alpha", "false",
+                      "--datasets-root", "/tmp/x"])
+    assert cfg.updates == 7 and cfg.cql.lr == 1e-4 and cfg.agap.lstm_dim == 32 and cfg.cql.learn_alpha is False
+    assert cfg.datasets_root == "/tmp/x" and cfg.cql.batch_size == 128 and cfg.cql.seq_len == 20
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg
