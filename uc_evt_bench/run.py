@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from pathlib import Path
 
 from uc_evt_bench.runner.episode import AgentError, Clock
@@ -58,6 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     except (AgentError, WorkerCrashed) as e:
         print(f"error: {e}\nFinished episodes are kept in {args.out}; rerun the same command to resume.",
               file=sys.stderr)
+        return 1
+    except Exception:  # a bug in the env or the runner: show it all, and say the finished work is safe
+        traceback.print_exc()
+        print(f"Finished episodes are kept in {args.out}; rerun the same command to resume.", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"\ninterrupted; finished episodes are kept in {args.out}; rerun the same command to resume.",

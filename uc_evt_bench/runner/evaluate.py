@@ -62,6 +62,7 @@ def evaluate(cfg: RunConfig) -> dict:
     finally:
         bar.close()
         results.save()
+        results.close()
     return results.document()
 
 

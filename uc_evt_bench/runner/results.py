@@ -65,6 +65,8 @@ class ResultsFile:
         self.records: dict[tuple, dict] = {}
         self.sessions: list[dict] = []
         self._saved_at = -float("inf")
+        self._lock = None
+        self.lock()
         if self.path.exists() and not overwrite:
             self._resume()
 
@@ -84,6 +86,27 @@ class ResultsFile:
                 raise ResultsMismatch(f"{self.path} holds an episode this run does not have: {record_id(r)}")
             self.records[record_id(r)] = r
         self.sessions = list(doc.get(TIMING_KEY, {}).get("sessions", []))
+
+    def lock(self) -> None:
+        """Hold an exclusive lock on ``<out>.lock`` until exit: two runs writing one file would lose episodes."""
+        try:
+            import fcntl
+        except ImportError:  # Windows: runs on one file are not guarded
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(self.path.with_name(self.path.name + ".lock"), "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.close()
+            raise ResultsMismatch(f"another run is writing {self.path}; wait for it or use another --out") from None
+        self._lock = handle
+
+    def close(self) -> None:
+        if self._lock is not None:
+            Path(self._lock.name).unlink(missing_ok=True)
+            self._lock.close()  # closing the file releases the lock
+            self._lock = None
 
     def done(self) -> set[tuple]:
         return set(self.records)
