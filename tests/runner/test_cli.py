@@ -61,25 +61,25 @@ def test_same_seed_gives_the_same_file_on_pool_and_serial(tmp_path):
     assert a["timing"]["sessions"][0]["executor"] == "process"
 
 
-def _run_until_interrupted(out, tmp_path, sig):
+def _run_until_interrupted(out, tmp_path, sig, workers):
     args = [sys.executable, "-m", "uc_evt_bench.run", "--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8",
-            "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out), "--quiet"]
+            "--workers", workers, "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args, cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while not out.exists() and time.monotonic() < deadline:  # the first episode is saved at once
         time.sleep(0.01)
     time.sleep(0.3)
     proc.send_signal(sig)
-    proc.communicate(timeout=60)
+    proc.communicate(timeout=30)  # an interrupted pool stops its running episodes rather than wait for them
     return proc.returncode
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
-def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
+@pytest.mark.parametrize("sig, workers", [(signal.SIGINT, "2"), (signal.SIGKILL, "1")])
+def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig, workers):
     full, part = tmp_path / "full.json", tmp_path / "part.json"
     assert run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
                    SHORT, "--out", str(full), "--quiet", cwd=tmp_path).returncode == 0
-    code = _run_until_interrupted(part, tmp_path, sig)
+    code = _run_until_interrupted(part, tmp_path, sig, workers)
     kept = load(part)
     assert code != 0 and not kept["complete"] and 1 <= len(kept["episodes"]) < 8
     proc = run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",

@@ -69,6 +69,7 @@ def run_processes(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Cloc
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_process,
                                initargs=(agent_spec, clock))
     pending = {pool.submit(_run_in_process, job): job for job in jobs}
+    finished_cleanly = False
     try:
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -82,7 +83,13 @@ def run_processes(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Cloc
                     raise WorkerCrashed(f"a worker process running agent {agent_spec.spec!r} died (killed, out of "
                                         f"memory or a crash in native code) during one of: {_describe(running)}"
                                         ) from None
+        finished_cleanly = True
     finally:
+        if not finished_cleanly:
+            # Interrupted or failed: stop the episodes still running, or exit would wait for them
+            # (their records would be thrown away anyway; the resumed run plays them again).
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
         pool.shutdown(wait=False, cancel_futures=True)
 
 
