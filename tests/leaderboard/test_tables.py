@@ -52,3 +52,10 @@ def test_paper_tables_hold_tables_1_to_3():
     assert t2["rows"][0]["cells"] == ["154/365/0.50", "-5/330/0.44", "-23/125/0.02"]
     assert t3["rows"][-1]["cells"][-1] == "274/496/0.98"
     assert all(len(r["cells"]) == len(t["columns"]) for t in paper["tables"] for r in t["rows"])
+
+
+def test_column_titles():
+    from uc_evt_bench.leaderboard.tables import short
+
+    assert [short(k) for k in ("UCEVT-Suburb-v0", "UCEVT-FlexibleRoom-v0[speed=2.0]", "UCEVT-FlexibleRoom-v0[switches=1]",
+                               "UCEVT-FlexibleRoom-v0[switches=3]")] == ["Suburb", "2.0 m/s", "1 switch", "3 switches"]

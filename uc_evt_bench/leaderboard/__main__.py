@@ -12,7 +12,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from uc_evt_bench.leaderboard.build import BuildRefused, build
 from uc_evt_bench.leaderboard.verify import submission_folders, verify
 
 
@@ -49,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
         rejected = sum(not r.accepted for r in reports)
         print(f"{len(reports) - rejected} accepted, {rejected} rejected")
         return 1 if rejected else 0
+    from uc_evt_bench.leaderboard.build import BuildRefused, build  # matplotlib only for the build
+
     try:
         built = build(args.folder)
     except BuildRefused as e:

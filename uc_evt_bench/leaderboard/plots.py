@@ -62,7 +62,7 @@ def sr_vs_speed(rows: list[Entry], path: Path) -> None:
     ax = fig.subplots()
     for e in rows:
         keys = columns("speed", [e])
-        speeds = [float(short(k).split("=")[1]) for k in keys]
+        speeds = [float(k.rsplit("speed=", 1)[1].rstrip("]")) for k in keys]
         aggs = [e.cells[k] for k in keys]
         ax.errorbar(speeds, [a["SR"] for a in aggs], yerr=_errors(aggs), marker="o", capsize=3, label=_label(e),
                     linestyle="--" if e.privileged else "-")

@@ -96,10 +96,12 @@ def columns(protocol: str, rows: list[Entry]) -> list[str]:
 
 
 def short(key: str) -> str:
-    """``UCEVT-FlexibleRoom-v0[speed=2.0]`` -> ``speed=2.0``; ``UCEVT-Suburb-v0`` -> ``Suburb``."""
-    if "[" in key:
-        return key[key.index("[") + 1:-1]
-    return key.replace("UCEVT-", "").rsplit("-v", 1)[0]
+    """Column titles: ``UCEVT-Suburb-v0`` -> ``Suburb``, ``...[speed=2.0]`` -> ``2.0 m/s``, ``...[switches=1]`` -> ``1 switch``."""
+    if "[" not in key:
+        return key.replace("UCEVT-", "").rsplit("-v", 1)[0]
+    name, _, value = key[key.index("[") + 1:-1].partition("=")
+    units = {"speed": " m/s", "switches": " switch" if value == "1" else " switches"}
+    return value + units[name] if name in units else f"{name}={value}"
 
 
 def fmt(value: float, digits: int) -> str:
