@@ -34,7 +34,7 @@ def env_picture(env) -> np.ndarray:
 
 
 def top_down(world, goal_rho_cm: float, goal_theta_deg: float) -> np.ndarray:
-    """A PANEL×PANEL BGR map: obstacles, people, the tracker with its view sector and the goal spot."""
+    """A PANEL×PANEL BGR map: ground height, obstacles, cars, people, the tracker with its view sector, the goal spot."""
     grid = world.scene.grid
     nx, ny = grid.shape
     heights = grid.height_m
@@ -59,6 +59,13 @@ def top_down(world, goal_rho_cm: float, goal_theta_deg: float) -> np.ndarray:
     gx = t.x + goal_rho_cm / 100 * math.cos(t.yaw - math.radians(goal_theta_deg))
     gy = t.y + goal_rho_cm / 100 * math.sin(t.yaw - math.radians(goal_theta_deg))
     cv2.drawMarker(img, px(gx, gy), GOAL_BGR, cv2.MARKER_CROSS, 10, 2)
+    traffic = world.scene.traffic
+    for car in traffic.cars if traffic else ():
+        c, s = math.cos(car.yaw), math.sin(car.yaw)
+        hx, hy = car.half
+        corners = [px(car.x + c * dx - s * dy, car.y + s * dx + c * dy)
+                   for dx, dy in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
+        cv2.fillConvexPoly(img, np.array(corners, np.int32), tuple(int(v) for v in PALETTE[5][::-1]))
     for k, person in enumerate(world.people):
         colour = (255, 255, 255) if k == 0 else tuple(int(c) for c in PALETTE[2][::-1])
         cv2.circle(img, px(person.walker.x, person.walker.y), max(2, int(0.25 * sx)), colour, -1)

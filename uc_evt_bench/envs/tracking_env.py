@@ -103,7 +103,12 @@ class UCEVTEnv(gym.Env):
     ``layout_seed``, ``theta_max_deg``, ``max_steps``. Unknown arguments raise.
 
     ## Registered ids
-    ``UCEVT-FlexibleRoom-v0`` (train). See ``uc_evt_bench.registry.SCENES``.
+    ``UCEVT-FlexibleRoom-v0`` (train); ``UCEVT-Suburb-v0``, ``UCEVT-Supermarket-v0``,
+    ``UCEVT-ParkingLot-v0``, ``UCEVT-OldFactory-v0``, ``UCEVT-ContainerYard-v0``,
+    ``UCEVT-DesertRuins-v0``, ``UCEVT-BrassGardens-v0``, ``UCEVT-ModularOldTown-v0``,
+    ``UCEVT-RoofCity-v0`` (unseen). The table is ``uc_evt_bench.registry.SCENES``,
+    one row per file in ``envs_assets/scenes``. In scenes with stairs and ramps
+    tracker and people follow the ground; rho stays the horizontal distance.
 
     ## Version history
     - v0: initial release.
