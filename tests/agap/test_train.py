@@ -59,6 +59,8 @@ def test_a_tiny_run_logs_evaluates_plots_and_checkpoints(tmp_path, data):
 def test_resume_continues_exactly_and_refuses_another_config(tmp_path, data):
     straight = train(_cfg(tmp_path, "straight", updates=4), data=data, progress=False)
     train(_cfg(tmp_path, "resumed", updates=2), data=data, progress=False)
+    with open(tmp_path / "resumed" / "log.csv", "a") as f:  # a row logged after the checkpoint, then killed
+        f.write("3" + "," * 12 + "\n")
     resumed = train(_cfg(tmp_path, "resumed", updates=4), data=data, progress=False)
     a = torch.load(straight / "checkpoint.pt", weights_only=True)["algo"]
     b = torch.load(resumed / "checkpoint.pt", weights_only=True)["algo"]

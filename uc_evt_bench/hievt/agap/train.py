@@ -59,7 +59,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     env = (gym.make(cfg.eval_env_id, max_steps=cfg.eval_max_steps, max_episode_steps=cfg.eval_max_steps)
            if cfg.eval_every else None)
     policy = AGAPPolicy(cfg.agap, algo.trunk, algo.actor)
-    log = _CSVLog(run / "log.csv")
+    log = _CSVLog(run / "log.csv", keep_until=done if done else -1)  # a fresh run starts a fresh log
     t0 = time.perf_counter() - wall0
     if done == 0 and cfg.eval_every:
         log.write({"update": 0, "wall_s": 0.0, **evaluate(env, policy.reset, policy.act, cfg.eval_episodes)})
@@ -114,17 +114,23 @@ def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, up
 
 
 class _CSVLog:
-    """Appends rows to log.csv (header once); ``last`` is the update of the last row."""
+    """Appends rows to log.csv (header once); ``last`` is the update of the last row.
 
-    def __init__(self, path: Path):
+    Rows past ``keep_until`` (logged after the checkpoint a resumed run starts from) are dropped, so a
+    resumed log has each update once.
+    """
+
+    def __init__(self, path: Path, keep_until: int = 0):
         self.path, self.last = path, 0
+        rows = []
         if path.exists():
             with open(path, newline="") as f:
-                rows = list(csv.DictReader(f))
-            self.last = int(rows[-1]["update"]) if rows else 0
-        else:
-            with open(path, "w", newline="") as f:
-                csv.writer(f).writerow(COLUMNS)
+                rows = [r for r in csv.DictReader(f) if int(r["update"]) <= keep_until]
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(COLUMNS)
+            w.writerows([[r.get(c, "") for c in COLUMNS] for r in rows])
+        self.last = int(rows[-1]["update"]) if rows else 0
 
     def write(self, row: dict) -> None:
         with open(self.path, "a", newline="") as f:
