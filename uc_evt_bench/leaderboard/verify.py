@@ -116,6 +116,8 @@ def check_episodes(doc: dict, protocol: str, where: str) -> list[Problem]:
     if run["seed"] != EVALUATION_SEED:
         return [Problem(f"{where}: run.seed", f"is {run['seed']}; leaderboard runs use the default seed "
                                               f"{EVALUATION_SEED} (episode k has seed {EVALUATION_SEED} + k)")]
+    if not run["scenes"] or not all(isinstance(s, str) for s in run["scenes"]):
+        return [Problem(f"{where}: run.scenes", f"must list the env ids run, got {run['scenes']!r}")]
     try:
         jobs = make_jobs(protocol, ",".join(run["scenes"]), run["episodes"], run["seed"],
                          tuple(sorted(run["env_kwargs"].items())))
