@@ -21,6 +21,7 @@ BUILTIN = {
     "random": "baselines.random_agent:RandomAgent",
     "state-pid": "baselines.state_pid:StatePID",
     "bbox-pid": "baselines.bbox_pid:BBoxPID",
+    "hievt": "uc_evt_bench.hievt.agent:HIEVTAgent",
 }
 
 

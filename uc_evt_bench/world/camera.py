@@ -57,21 +57,15 @@ class MaskPainter:
 
     def target(self, seg: np.ndarray):
         """(normalised box (cx, cy, w, h) or None, pixel count) of the target in ``seg``."""
-        is_target = (seg == self.target_body).view(np.uint8)
-        pixels = cv2.countNonZero(is_target)
-        if pixels == 0:
-            return None, 0
-        x, y, w, h = cv2.boundingRect(is_target)
-        rows, cols = seg.shape
-        return ((x + w / 2) / cols, (y + h / 2) / rows, w / cols, h / rows), pixels
+        return box_of(seg == self.target_body)
 
 
-def mask_bbox(is_target: np.ndarray):
-    """Normalised (cx, cy, w, h) of the True pixels, or None when there are none."""
-    rows = np.flatnonzero(is_target.any(axis=1))
-    if rows.size == 0:
-        return None
-    cols = np.flatnonzero(is_target.any(axis=0))
-    h, w = is_target.shape
-    y0, y1, x0, x1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
-    return ((x0 + x1) / (2 * w), (y0 + y1) / (2 * h), (x1 - x0) / w, (y1 - y0) / h)
+def box_of(pixels: np.ndarray):
+    """(normalised box (cx, cy, w, h) of the True pixels or None, their count) of a boolean image."""
+    on = pixels.view(np.uint8)
+    count = cv2.countNonZero(on)
+    if count == 0:
+        return None, 0
+    x, y, w, h = cv2.boundingRect(on)
+    rows, cols = pixels.shape
+    return ((x + w / 2) / cols, (y + h / 2) / rows, w / cols, h / rows), count

@@ -1,0 +1,54 @@
+"""The ``hievt`` agent: aligner + AGAP from the shipped weights, through the env and the runner's loader."""
+
+import numpy as np
+import pytest
+
+from uc_evt_bench.geometry import polar_to_bbox
+from uc_evt_bench.hievt.agent import HIEVTAgent, target_box
+from uc_evt_bench.runner.loading import resolve
+
+pytest.importorskip("torch")
+
+
+def test_target_box_of_the_white_pixels():
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[16:48, 30:34] = 255
+    mask[0:8, 0:8] = (220, 60, 60)  # another person is not the target
+    assert target_box(mask) == pytest.approx((0.5, 0.5, 4 / 64, 0.5))
+    assert target_box(np.zeros((64, 64, 3), np.uint8)) is None
+
+
+def _episode(agent, env, seed):
+    obs, info = env.reset(seed=seed)
+    agent.reset(seed)
+    actions, done = [], False
+    while not done:
+        action = agent.act(obs)
+        actions.append(action)
+        obs, _, term, trunc, info = env.step(action)
+        done = term or trunc
+    return np.array(actions), info
+
+
+def test_hievt_runs_an_episode_from_the_shipped_weights_and_repeats_it(aligner, make_env):
+    agent = HIEVTAgent(aligner=aligner)
+    env = make_env(max_steps=60)
+    first, info = _episode(agent, env, 3)
+    again, _ = _episode(agent, env, 3)
+    assert len(first) == info["step"] and first.shape[1] == 2
+    assert np.all(np.abs(first) <= 1.0)
+    np.testing.assert_array_equal(first, again)
+
+
+def test_relative_instruction_moves_the_goal_in_force(aligner):
+    agent = HIEVTAgent(aligner=aligner)
+    mask = np.zeros((64, 64, 3), np.uint8)
+    agent.act({"mask": mask, "instruction": "Keep the person in the far-away center."})
+    far = agent._goal
+    agent.act({"mask": mask, "instruction": "Move the person closer."})
+    assert far == pytest.approx(polar_to_bbox(450, 0), abs=0.02)
+    assert agent._goal[3] > far[3]  # closer: a taller box
+
+
+def test_hievt_is_a_registered_agent():
+    assert resolve("hievt").target == "uc_evt_bench.hievt.agent:HIEVTAgent"

@@ -1,0 +1,88 @@
+"""The ``hievt`` agent: the Semantic-Spatial Goal Aligner over the Adaptive Goal-Aligned Policy.
+
+On every new instruction text the aligner turns the words into a goal box G*
+(relative instructions move the goal in force; the first one starts from the
+target's box in the mask); each step the AGAP policy drives towards G* from
+the mask alone. It never reads ``info``.
+
+The aligner runs synchronously by default, so one seed gives one trajectory
+(the embedded backend takes ~8 ms an instruction, once per switch). With
+``asynchronous=True`` it runs in the background ``GoalService`` as in the
+paper's deployment: the policy keeps the previous goal until the new one is
+ready, which depends on wall-clock time and so is not reproducible.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from uc_evt_bench.assets import ASSETS
+from uc_evt_bench.geometry import Box, clip_bbox
+from uc_evt_bench.hievt.goal import neutral_box
+from uc_evt_bench.world.camera import box_of
+
+DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_demo.pt"
+
+
+def target_box(mask: np.ndarray) -> Box | None:
+    """Normalised box of the mask's white (target) pixels, or None when the target is not seen."""
+    return box_of(np.all(mask == 255, axis=-1))[0]
+
+
+class HIEVTAgent:
+    """Instruction → goal box (aligner) → action (AGAP), from the mask and the instruction only."""
+
+    privileged = False
+
+    def __init__(self, weights: str | Path = DEFAULT_WEIGHTS, backend: str = "embedded", asynchronous: bool = False,
+                 aligner=None):
+        import torch
+
+        from uc_evt_bench.hievt.agap.policy import load_policy  # torch only when an agent is made
+        from uc_evt_bench.hievt.aligner import SemanticSpatialGoalAligner
+
+        # One control step is too small to split across threads; extra threads only fight the
+        # runner's other worker processes for the cores.
+        torch.set_num_threads(1)
+        self.policy = load_policy(weights)
+        self.aligner = aligner or SemanticSpatialGoalAligner(backend=backend)
+        self.asynchronous = asynchronous
+        self.service = None
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.policy.reset()
+        self._instruction: str | None = None
+        self._goal: Box | None = None
+        if self.asynchronous:
+            from uc_evt_bench.hievt.service import GoalService
+
+            if self.service is not None:
+                self.service.close()
+            self.service = GoalService(self.aligner)
+
+    def act(self, observation) -> np.ndarray:
+        mask, text = observation["mask"], observation["instruction"]
+        if text != self._instruction:
+            self._instruction = text
+            current = self._goal if self._goal is not None else target_box(mask)
+            if self.service is not None:
+                self.service.submit(text, current)
+            else:
+                self._adopt(self.aligner.align(text, current))
+        if self.service is not None:
+            self._adopt(self.service.latest())
+        goal = self._goal if self._goal is not None else neutral_box()
+        # Training drew goal boxes clipped to the image (uc_evt_bench.data.records), so the policy sees the same.
+        return self.policy.act(mask, clip_bbox(goal))
+
+    def _adopt(self, aligned) -> None:
+        if aligned is not None and aligned.accepted and aligned.bbox is not None:
+            self._goal = tuple(aligned.bbox)
+
+    def close(self) -> None:
+        if self.service is not None:
+            self.service.close()
+            self.service = None
