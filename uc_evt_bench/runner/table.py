@@ -36,7 +36,7 @@ def markdown_table(docs: list[dict]) -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":  # python -m uc_evt_bench.runner.table docs/results/*.json
+if __name__ == "__main__":  # python -m uc_evt_bench.runner.table leaderboard/*/main.json
     import json
     import sys
 
