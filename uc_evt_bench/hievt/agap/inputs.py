@@ -29,6 +29,15 @@ def goal_plane(boxes: torch.Tensor, size: int) -> torch.Tensor:
     return (inside_y[..., :, None] & inside_x[..., None, :]).to(boxes.dtype)
 
 
+def goal_plane_np(box, size: int) -> np.ndarray:
+    """:func:`goal_plane` of one box in NumPy float32: the same IEEE operations, so the same pixels."""
+    centres = (np.arange(size, dtype=np.float32) + np.float32(0.5)) / np.float32(size)
+    cx, cy, w, h = (np.float32(v) for v in box)
+    inside_x = np.abs(centres - cx) <= w / np.float32(2)
+    inside_y = np.abs(centres - cy) <= h / np.float32(2)
+    return (inside_y[:, None] & inside_x[None, :]).astype(np.float32)
+
+
 def planes(grey_masks: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
     """(..., S, S) uint8 grey masks and (..., 4) goal boxes → (..., 2, S, S) float input in [0, 1]."""
     size = grey_masks.shape[-1]
