@@ -1,0 +1,33 @@
+"""The control-loop path of AGAPPolicy.act gives exactly the actions of the training-time forward pass."""
+
+import numpy as np
+import torch
+
+from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, planes
+from uc_evt_bench.hievt.agap.policy import load_policy
+from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
+
+
+def test_numpy_goal_plane_marks_the_same_pixels():
+    rng = np.random.default_rng(0)
+    for box in rng.uniform(0, 1, (100, 4)).astype(np.float32):
+        assert np.array_equal(goal_plane(torch.tensor(box), 64).numpy(), goal_plane_np(box, 64))
+    # a box over pixel columns 24..39 and rows 16..47: centres (k + 0.5) / 64 inside |c - 0.5| <= 0.125 / 0.25
+    plane = goal_plane_np((0.5, 0.5, 0.25, 0.5), 64)
+    assert plane.sum() == 16 * 32 and plane[16, 24] == 1 and plane[15, 24] == 0 and plane[16, 23] == 0
+
+
+def test_fast_path_equals_the_training_forward_pass():
+    policy = load_policy(DEFAULT_WEIGHTS)
+    rng = np.random.default_rng(1)
+    masks = (rng.random((12, 64, 64, 3)) * 255).astype(np.uint8)
+    boxes = [(0.5, 0.55, 0.1, 0.3 + 0.02 * k) for k in range(12)]
+    policy.reset()
+    fast = [policy.act(m, b) for m, b in zip(masks, boxes)]
+    policy.reset()
+    for m, b, a in zip(masks, boxes, fast):
+        x = planes(torch.from_numpy(grey(m))[None, None], torch.tensor(b, dtype=torch.float32)[None, None])
+        with torch.no_grad():
+            _, h, policy._state = policy.trunk(x, policy._state)
+            slow, _ = policy.actor(h[0, 0], deterministic=True)
+        np.testing.assert_array_equal(a, slow.numpy())
