@@ -24,6 +24,7 @@ from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, LINEAR_SCALE_MPS
 from uc_evt_bench.geometry import clip_bbox, polar_to_bbox
 from uc_evt_bench.oracle import PID, PIDGains
 from uc_evt_bench.task.goals import Goal, shifted
+from uc_evt_bench.world.camera import target_box
 
 MAX_LINEAR_CMPS = LINEAR_SCALE_MPS * 100.0
 MAX_ANGULAR_DPS = ANGULAR_SCALE_DPS
@@ -75,12 +76,12 @@ def goal_from_words(text: str, current: Goal | None) -> Goal:
 
 def target_box_px(mask: np.ndarray) -> tuple[float, float] | None:
     """(centre x [px], area [px²]) of the white (target) pixels' bounding box, or None if there are none."""
-    white = np.all(mask == 255, axis=-1)
-    rows, cols = np.flatnonzero(white.any(axis=1)), np.flatnonzero(white.any(axis=0))
-    if rows.size == 0:
+    box = target_box(mask)
+    if box is None:
         return None
-    x0, x1, y0, y1 = cols[0], cols[-1] + 1, rows[0], rows[-1] + 1
-    return ((x0 + x1) / 2.0, float((x1 - x0) * (y1 - y0)))
+    rows, cols = mask.shape[:2]
+    cx, _cy, w, h = box
+    return (cx * cols, (w * cols) * (h * rows))
 
 
 def goal_box_px(goal: Goal, size_px: int) -> tuple[float, float]:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from uc_evt_bench.geometry import polar_to_bbox
-from uc_evt_bench.hievt.agent import HIEVTAgent, target_box
+from uc_evt_bench.hievt.agent import HIEVTAgent
+from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.runner.loading import resolve
 
 pytest.importorskip("torch")

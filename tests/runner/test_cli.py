@@ -61,9 +61,14 @@ def test_same_seed_gives_the_same_file_on_pool_and_serial(tmp_path):
     assert a["timing"]["sessions"][0]["executor"] == "process"
 
 
+# Long enough episodes that a run is still going 0.3 s after its first save, on an idle machine too
+# (30-step episodes finished all eight before the signal arrived).
+LONGER = '{"max_steps": 200}'
+
+
 def _run_until_interrupted(out, tmp_path, sig, workers):
     args = [sys.executable, "-m", "uc_evt_bench.run", "--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8",
-            "--workers", workers, "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out), "--quiet"]
+            "--workers", workers, "--scenes", "FlexibleRoom", "--env-kwargs", LONGER, "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args, cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while not out.exists() and time.monotonic() < deadline:  # the first episode is saved at once
@@ -78,12 +83,12 @@ def _run_until_interrupted(out, tmp_path, sig, workers):
 def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig, workers):
     full, part = tmp_path / "full.json", tmp_path / "part.json"
     assert run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
-                   SHORT, "--out", str(full), "--quiet", cwd=tmp_path).returncode == 0
+                   LONGER, "--out", str(full), "--quiet", cwd=tmp_path).returncode == 0
     code = _run_until_interrupted(part, tmp_path, sig, workers)
     kept = load(part)
     assert code != 0 and not kept["complete"] and 1 <= len(kept["episodes"]) < 8
     proc = run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
-                   SHORT, "--out", str(part), "--quiet", cwd=tmp_path)
+                   LONGER, "--out", str(part), "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     resumed = load(part)
     assert [r["seed"] for r in resumed["episodes"]] == list(range(1000000, 1000008))  # none lost, none twice

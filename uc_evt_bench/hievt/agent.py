@@ -21,14 +21,9 @@ import numpy as np
 from uc_evt_bench.assets import ASSETS
 from uc_evt_bench.geometry import Box, clip_bbox
 from uc_evt_bench.hievt.goal import neutral_box
-from uc_evt_bench.world.camera import box_of
+from uc_evt_bench.world.camera import target_box
 
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_demo.pt"
-
-
-def target_box(mask: np.ndarray) -> Box | None:
-    """Normalised box of the mask's white (target) pixels, or None when the target is not seen."""
-    return box_of(np.all(mask == 255, axis=-1))[0]
 
 
 class HIEVTAgent:

@@ -49,15 +49,17 @@ class MaskPainter:
         self.lut, self.target_body = lut, target_body
         self.body_rgb = categories.PALETTE[lut]  # colour of each body id, so one gather paints the mask
 
-    def categories(self, seg: np.ndarray) -> np.ndarray:
-        return self.lut[seg + 1]
-
     def paint(self, seg: np.ndarray) -> np.ndarray:
         return np.take(self.body_rgb, seg + 1, axis=0)
 
     def target(self, seg: np.ndarray):
         """(normalised box (cx, cy, w, h) or None, pixel count) of the target in ``seg``."""
         return box_of(seg == self.target_body)
+
+
+def target_box(mask: np.ndarray):
+    """Normalised (cx, cy, w, h) of a mask observation's white (target) pixels, or None when none are seen."""
+    return box_of(np.all(mask == 255, axis=-1))[0]
 
 
 def box_of(pixels: np.ndarray):
