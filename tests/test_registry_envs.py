@@ -67,7 +67,7 @@ def test_observations_in_space_finite_and_not_shared(env_id, make_env):
     for first, second in zip(masks, masks[1:]):
         assert not np.shares_memory(first, second)
     masks[0][:] = 7  # writing into an old observation must not change the env
-    assert not np.all(env.unwrapped._observe(False, None)[0]["mask"] == 7)
+    assert not np.all(env.unwrapped._observe(False, None, *env.unwrapped._look())[0]["mask"] == 7)
 
 
 @pytest.mark.parametrize("env_id", IDS)

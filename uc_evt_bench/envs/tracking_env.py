@@ -163,7 +163,7 @@ class UCEVTEnv(gym.Env):
                                       self.max_steps)
         self._next_switch, self._current = 1, self.schedule[0]
         self.steps, self.lost_steps = 0, 0
-        obs, info = self._observe(switched=True, end_reason=None)
+        obs, info = self._observe(True, None, *self._look())
         info["schedule"] = [(s.step, s.instruction.text, s.goal.rho_cm, s.goal.theta_deg) for s in self.schedule]
         info["target_speed_mps"] = speed
         info["target_attributes"] = self.world.target.variant.attributes  # words an instruction may name it by
@@ -178,10 +178,8 @@ class UCEVTEnv(gym.Env):
         if switched:
             self._current = self.schedule[self._next_switch]
             self._next_switch += 1
-        rho, theta = self.world.target_polar()
+        rho, theta, visible = self._look()
         reward = rules.tracking_reward(rho, theta, goal.rho_cm, goal.theta_deg, rules.RHO_MAX_CM, self.theta_max_deg)
-        self._frame = self.world.render()
-        visible = rules.target_visible(self._frame.target_pixels, rho, theta)
         self.lost_steps = 0 if visible else self.lost_steps + 1
         end_reason = ("lost" if rules.lost(self.lost_steps) else "collision" if rules.collided(rho, theta)
                       else "max_steps" if self.steps >= self.max_steps else None)
@@ -199,11 +197,13 @@ class UCEVTEnv(gym.Env):
         self.world.close()
 
     # -- helpers ---------------------------------------------------------------------------------------------------
-    def _observe(self, switched: bool, end_reason, rho=None, theta=None, visible=None):
-        if rho is None:
-            rho, theta = self.world.target_polar()
-            self._frame = self.world.render()
-            visible = rules.target_visible(self._frame.target_pixels, rho, theta)
+    def _look(self) -> tuple[float, float, bool]:
+        """Render the camera; (rho_cm, theta_deg, target visible) of the world as it is now."""
+        rho, theta = self.world.target_polar()
+        self._frame = self.world.render()
+        return rho, theta, rules.target_visible(self._frame.target_pixels, rho, theta)
+
+    def _observe(self, switched: bool, end_reason, rho: float, theta: float, visible: bool):
         frame = self._frame
         obs = {"mask": frame.mask, "instruction": self._current.instruction.text}
         if self.with_rgb:
