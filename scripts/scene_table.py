@@ -82,25 +82,28 @@ def layout_stats(env) -> dict:
 
 
 def oracle_run(env_id: str, speed: float, episodes: int, planned: bool = False) -> dict:
-    """SR and hidden-step share of the oracle (or ``PlannedOracle``) over seeded episodes at target speed ``speed``."""
+    """SR, AR, end reasons and hidden-step share of the oracle (or ``PlannedOracle``) over seeded episodes."""
     env = gym.make(env_id, target_speed_mps=speed)
     agent = PlannedOracle(env) if planned else StatePIDOracle()
-    success, hidden, steps, failed = 0, 0, 0, []
+    hidden, steps, failed, returns, reasons = 0, 0, [], [], {}
     for k in range(episodes):
         obs, info = env.reset(seed=FIRST_SEED + k)
         agent.reset(FIRST_SEED + k)
-        done = False
+        done, total = False, 0.0
         while not done:
-            obs, _r, term, trunc, info = env.step(agent.act(obs, info))
+            obs, r, term, trunc, info = env.step(agent.act(obs, info))
+            total += r
             hidden += not info["target_visible"]
             steps += 1
             done = term or trunc
-        success += info["end_reason"] == "max_steps"
+        returns.append(total)
+        reasons[info["end_reason"]] = reasons.get(info["end_reason"], 0) + 1
         if info["end_reason"] != "max_steps":
             failed.append((FIRST_SEED + k, info["step"], info["end_reason"]))
     stats = layout_stats(env)
     env.close()
-    return {"SR": success / episodes, "hidden": hidden / steps, "failed": failed, **stats}
+    return {"SR": reasons.get("max_steps", 0) / episodes, "AR": float(np.mean(returns)), "reasons": reasons,
+            "hidden": hidden / steps, "failed": failed, **stats}
 
 
 def picture(env_id: str, out: Path) -> Path:
