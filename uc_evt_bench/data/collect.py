@@ -58,7 +58,7 @@ def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, 
     wanted = json.loads(json.dumps(asdict(config)))
     with store.datasets_root(root):
         ds = minari.load_dataset(dataset_id) if store.dataset_exists(dataset_id) else None
-        if ds is not None and store.collection_config(ds) != wanted:
+        if ds is not None and _with_defaults(store.collection_config(ds)) != wanted:
             raise ValueError(f"dataset {dataset_id!r} was collected with {store.collection_config(ds)}, not {wanted}: "
                              "choose another --dataset-id")
         done_steps = 0 if ds is None else ds.storage.total_steps
@@ -75,6 +75,12 @@ def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, 
             bar.update(min(len(buffer), max(0, steps - bar.n)))
         bar.close()
         return minari.load_dataset(dataset_id)
+
+
+def _with_defaults(stored: dict) -> dict:
+    """A stored collection config with the fields added since it was written at their defaults."""
+    teacher = {**asdict(TeacherConfig()), **stored.get("teacher", {})}
+    return json.loads(json.dumps({**asdict(CollectConfig()), **stored, "teacher": teacher}))
 
 
 def _episodes(config: CollectConfig, first_id: int, workers: int, more):
@@ -113,10 +119,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--random-prob", type=float, default=TeacherConfig.random_prob)
     p.add_argument("--max-hold", type=int, default=TeacherConfig.max_hold)
     p.add_argument("--n-switches", type=int, default=TeacherConfig.n_switches)
+    p.add_argument("--fixed-goal", type=float, nargs=2, metavar=("RHO_CM", "THETA_DEG"), default=None,
+                   help="one goal for every step (an ensembled-RL member's data, appendix D), e.g. 200 0")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
+    fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])
     config = CollectConfig(a.env_id, json.loads(a.env_kwargs), a.base_seed,
-                           TeacherConfig(a.random_prob, a.max_hold, a.n_switches))
+                           TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed))
     ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
     print(f"{a.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps, "
           f"{ds.storage.metadata.get('dataset_size')} MB at {ds.storage.data_path}")

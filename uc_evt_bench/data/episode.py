@@ -10,6 +10,7 @@ from minari.data_collector import EpisodeBuffer
 
 from uc_evt_bench.data.records import INFO_KEYS, NO_BOX, goal_box, iou_reward
 from uc_evt_bench.data.teacher import NoisyPIDTeacher, goal_at, sample_goal_schedule
+from uc_evt_bench.task.goals import Goal
 
 TEACHER_STREAM = 0x7EAC  # the teacher's random stream is (TEACHER_STREAM, episode seed): the seed alone replays it
 
@@ -21,13 +22,15 @@ class TeacherConfig:
     random_prob: float = 0.15  # chance per step to start a burst of one random action
     max_hold: int = 4  # a burst holds its action for L ∈ [1, max_hold] steps
     n_switches: int = 4  # goal switches per episode after the first goal (the paper's 0-4; we take the most)
+    fixed_goal: tuple[float, float] | None = None  # (rho* cm, theta* deg) for every step instead of drawn goals
 
 
 def collect_episode(env: gym.Env, seed: int, config: TeacherConfig = TeacherConfig(),
                     episode_id: int | None = None) -> EpisodeBuffer:
     """Run the noisy teacher for one episode of ``env`` reset with ``seed``; the record replays from the seed."""
     rng = np.random.default_rng((TEACHER_STREAM, seed))
-    schedule = sample_goal_schedule(rng, config.n_switches, env.unwrapped.max_steps)
+    fixed = None if config.fixed_goal is None else Goal(*map(float, config.fixed_goal))
+    schedule = sample_goal_schedule(rng, config.n_switches, env.unwrapped.max_steps, fixed)
     switch_steps = {s.step for s in schedule[1:]}
     teacher = NoisyPIDTeacher(rng, config.random_prob, config.max_hold)
 

@@ -24,10 +24,12 @@ def sample_goal(rng: np.random.Generator) -> Goal:
     return Goal(float(rng.uniform(*RHO_RANGE_CM)), float(rng.uniform(*THETA_RANGE_DEG)))
 
 
-def sample_goal_schedule(rng: np.random.Generator, n_switches: int, max_steps: int) -> list[GoalSwitch]:
-    """A first goal at step 0 and ``n_switches`` new ones at the env's switch times (one per even window)."""
+def sample_goal_schedule(rng: np.random.Generator, n_switches: int, max_steps: int,
+                         fixed_goal: Goal | None = None) -> list[GoalSwitch]:
+    """A first goal at step 0 and ``n_switches`` new ones at the env's switch times (one per even window);
+    with ``fixed_goal`` every one is that goal (the single-goal data of an ensembled-RL member, appendix D)."""
     steps = [0] + switch_steps(rng, n_switches, max_steps)
-    return [GoalSwitch(step, sample_goal(rng)) for step in steps]
+    return [GoalSwitch(step, fixed_goal if fixed_goal is not None else sample_goal(rng)) for step in steps]
 
 
 def goal_at(schedule: list[GoalSwitch], step: int) -> Goal:

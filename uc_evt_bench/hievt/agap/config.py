@@ -5,6 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+GOAL_INPUTS = ("image", "vector", "none")
+REWARDS = ("iou", "polar")
+
 
 @dataclass(frozen=True)
 class AGAPConfig:
@@ -15,6 +18,13 @@ class AGAPConfig:
     lstm_dim: int = 64  # LSTM hidden and output size, one layer (Table 7)
     head_hidden: int = 64  # hidden width of the actor's and each critic's two FC layers
     action_dim: int = 2  # [linear, angular], the env's order
+    # How the goal reaches the aligner: "image" (a plane beside the mask, the paper's AGAP), "vector" (the box's
+    # 4 numbers beside the CNN features, Table 3's ablation) or "none" (no goal: one ensembled-RL member).
+    goal_input: str = "image"
+
+    def __post_init__(self):
+        if self.goal_input not in GOAL_INPUTS:
+            raise ValueError(f"goal_input must be one of {GOAL_INPUTS}, got {self.goal_input!r}")
 
 
 @dataclass(frozen=True)
@@ -31,6 +41,13 @@ class CQLConfig:
     aux_weight: float = 1.0  # weight of the reward-regression MSE
     init_alpha: float = 0.1  # initial entropy coefficient
     learn_alpha: bool = True  # tune alpha towards the target entropy -action_dim (SAC v2)
+    # The reward learnt from (and regressed by the reward head): "iou" (equation 4, the paper's AGAP) or
+    # "polar" (the env's rho/theta formula from the recorded ground truth, Table 3's ablation).
+    reward: str = "iou"
+
+    def __post_init__(self):
+        if self.reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
 
 
 @dataclass(frozen=True)

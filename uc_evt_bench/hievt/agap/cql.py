@@ -15,7 +15,7 @@ import torch
 
 from uc_evt_bench.hievt.agap import losses
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig
-from uc_evt_bench.hievt.agap.inputs import planes
+from uc_evt_bench.hievt.agap.inputs import network_input
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor, TwinCritic
 from uc_evt_bench.hievt.agap.replay import SequenceBatch
 
@@ -36,7 +36,8 @@ class CQLSAC:
 
     def update(self, batch: SequenceBatch) -> dict[str, float]:
         cfg, n, a_dim = self.cfg, self.cfg.cql_n_actions, self.agap.action_dim
-        z, h, _ = self.trunk(planes(batch.grey, batch.goal_box))
+        x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box)
+        z, h, _ = self.trunk(x, goal=goal)
         predicted_iou = self.trunk.aligner.reward_head(z).squeeze(-1)
         hs, hn = h[:, :-1], h[:, 1:].detach()
         hs_fixed = hs.detach()

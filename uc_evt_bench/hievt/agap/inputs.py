@@ -42,3 +42,21 @@ def planes(grey_masks: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
     """(..., S, S) uint8 grey masks and (..., 4) goal boxes → (..., 2, S, S) float input in [0, 1]."""
     size = grey_masks.shape[-1]
     return torch.stack([grey_masks.float() / 255.0, goal_plane(boxes.float(), size)], dim=-3)
+
+
+def network_input(goal_input: str, grey_masks: torch.Tensor, boxes: torch.Tensor):
+    """The trunk's (planes, goal vector or None) for ``AGAPConfig.goal_input``: "image" draws the goal as a plane,
+    "vector" passes the box's numbers beside a mask-only plane, "none" drops the goal."""
+    if goal_input == "image":
+        return planes(grey_masks, boxes), None
+    mask_plane = (grey_masks.float() / 255.0).unsqueeze(-3)
+    return mask_plane, (boxes.float() if goal_input == "vector" else None)
+
+
+def network_input_np(goal_input: str, mask: np.ndarray, box):
+    """:func:`network_input` of one env mask in NumPy (the control-loop path): (P, S, S) float32 planes and a
+    (4,) float32 goal vector or None; the same pixels and numbers as the torch version."""
+    g = grey(mask).astype(np.float32) / np.float32(255.0)
+    if goal_input == "image":
+        return np.stack([g, goal_plane_np(box, mask.shape[0])]), None
+    return g[None], (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)

@@ -10,7 +10,7 @@ from torch.distributions import Normal
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
 
-IN_PLANES = 2  # grey mask + goal box (inputs.planes)
+GOAL_VECTOR = 4  # (cx, cy, w, h) when the goal enters as numbers
 LOG_STD_RANGE = (-5.0, 2.0)
 
 
@@ -18,19 +18,32 @@ def _conv_out(size: int, kernel: int, stride: int) -> int:
     return (size - kernel) // stride + 1
 
 
+def in_planes(cfg: AGAPConfig) -> int:
+    """Image planes of the aligner's input: the grey mask, plus the goal box when the goal is "at image level"."""
+    return 2 if cfg.goal_input == "image" else 1
+
+
 class GoalStateAligner(nn.Module):
-    """CNN 8×8-16 S4 → 4×4-32 S2 → FC 256 over the mask and goal planes; the reward head regresses the IoU."""
+    """CNN 8×8-16 S4 → 4×4-32 S2 → FC 256 over the mask and goal planes; the reward head regresses the reward.
+
+    With ``goal_input="vector"`` the goal box's four numbers join the flattened CNN features before FC 256.
+    """
 
     def __init__(self, cfg: AGAPConfig):
         super().__init__()
         side = _conv_out(_conv_out(cfg.obs_size, 8, 4), 4, 2)
-        self.cnn = nn.Sequential(nn.Conv2d(IN_PLANES, 16, 8, 4), nn.ReLU(), nn.Conv2d(16, 32, 4, 2), nn.ReLU(),
-                                 nn.Flatten(), nn.Linear(32 * side * side, cfg.feature_dim), nn.ReLU())
+        self.goal_as_vector = cfg.goal_input == "vector"
+        extra = GOAL_VECTOR if self.goal_as_vector else 0
+        self.cnn = nn.Sequential(nn.Conv2d(in_planes(cfg), 16, 8, 4), nn.ReLU(), nn.Conv2d(16, 32, 4, 2), nn.ReLU(),
+                                 nn.Flatten(), nn.Linear(32 * side * side + extra, cfg.feature_dim), nn.ReLU())
         self.reward_head = nn.Linear(cfg.feature_dim, 1)  # training only: never feeds the policy
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """(N, 2, S, S) → (N, feature_dim)."""
-        return self.cnn(x)
+    def forward(self, x: torch.Tensor, goal: torch.Tensor | None = None) -> torch.Tensor:
+        """(N, P, S, S) planes [and (N, 4) goal boxes for the vector goal] → (N, feature_dim)."""
+        if not self.goal_as_vector:
+            return self.cnn(x)
+        features = self.cnn[:5](x)  # convolutions and flatten
+        return self.cnn[6](self.cnn[5](torch.cat([features, goal.to(features.dtype)], dim=-1)))
 
 
 class RecurrentTrunk(nn.Module):
@@ -41,11 +54,12 @@ class RecurrentTrunk(nn.Module):
         self.aligner = GoalStateAligner(cfg)
         self.lstm = nn.LSTM(cfg.feature_dim, cfg.lstm_dim, num_layers=1, batch_first=True)
 
-    def forward(self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor] | None = None):
-        """(B, T, 2, S, S) → aligned features z (B, T, F), LSTM outputs h (B, T, H), final state."""
+    def forward(self, x: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor] | None = None,
+                goal: torch.Tensor | None = None):
+        """(B, T, P, S, S) [, goal (B, T, 4)] → aligned features z (B, T, F), LSTM outputs h (B, T, H), final state."""
         b, t = x.shape[:2]
         frames = x.flatten(0, 1).contiguous(memory_format=torch.channels_last)  # ~2× faster conv backward on CPU
-        z = self.aligner(frames).view(b, t, -1)
+        z = self.aligner(frames, None if goal is None else goal.flatten(0, 1)).view(b, t, -1)
         h, state = self.lstm(z, state)
         return z, h, state
 

@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
-from uc_evt_bench.hievt.agap.inputs import goal_plane_np, grey, planes
+from uc_evt_bench.hievt.agap.inputs import grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 
 POLICY_FORMAT = "agap-policy-v1"
@@ -27,15 +27,17 @@ class AGAPPolicy:
     @torch.inference_mode()
     def act(self, mask: np.ndarray, goal_box, deterministic: bool = True) -> np.ndarray:
         """``mask``: the env's (S, S, 3) uint8 mask; ``goal_box``: the spatial goal (cx, cy, w, h), normalised."""
+        goal_input = self.cfg.goal_input
         if not deterministic:
-            x = planes(torch.from_numpy(grey(mask))[None, None],
-                       torch.as_tensor(goal_box, dtype=torch.float32)[None, None])
-            _, h, self._state = self.trunk(x, self._state)
+            x, goal = network_input(goal_input, torch.from_numpy(grey(mask))[None, None],
+                                    torch.as_tensor(goal_box, dtype=torch.float32)[None, None])
+            _, h, self._state = self.trunk(x, self._state, goal)
             action, _ = self.actor(h[0, 0], deterministic=False)
             return action.numpy().astype(np.float32)
         # The control-loop path: one frame, the actor's mode, no log-probability.
-        x = torch.from_numpy(np.stack([grey(mask).astype(np.float32) / 255.0, goal_plane_np(goal_box, mask.shape[0])]))
-        z = self.trunk.aligner(x[None].contiguous(memory_format=torch.channels_last))  # as in training: same sums
+        x, goal = network_input_np(goal_input, mask, goal_box)
+        goal = None if goal is None else torch.from_numpy(goal)[None]
+        z = self.trunk.aligner(torch.from_numpy(x)[None].contiguous(memory_format=torch.channels_last), goal)
         h, self._state = self.trunk.lstm(z[None], self._state)
         mean = self.actor.net(h[0, 0])[: self.cfg.action_dim]
         return torch.tanh(mean).numpy().astype(np.float32)

@@ -10,6 +10,19 @@ import torch
 from tqdm import tqdm
 
 from uc_evt_bench.hievt.agap.inputs import grey
+from uc_evt_bench.task.reward import tracking_reward
+
+
+def polar_rewards(infos) -> tuple[np.ndarray, np.ndarray]:
+    """Table 3's "rho/theta reward" from an episode's recorded ground truth (T + 1 rows of infos):
+    per-observation values (the reward head's target) and per-transition rewards, the latter taking the goal
+    the action was chosen for (row t) and the distance and bearing it led to (row t + 1), as equation 4 does."""
+    rho, theta = np.asarray(infos["rho"], np.float64), np.asarray(infos["theta"], np.float64)
+    goal_rho, goal_theta = np.asarray(infos["goal_rho"], np.float64), np.asarray(infos["goal_theta"], np.float64)
+    per_obs = np.array([tracking_reward(*v) for v in zip(rho, theta, goal_rho, goal_theta)], dtype=np.float32)
+    per_step = np.array([tracking_reward(*v) for v in zip(rho[1:], theta[1:], goal_rho[:-1], goal_theta[:-1])],
+                        dtype=np.float32)
+    return per_obs, per_step
 
 
 @dataclass
@@ -33,16 +46,24 @@ class OfflineData:
         self.episode_start, self.episode_steps = episode_start, episode_steps
 
     @classmethod
-    def from_minari(cls, ds: minari.MinariDataset, progress: bool = False) -> "OfflineData":
+    def from_minari(cls, ds: minari.MinariDataset, progress: bool = False, reward: str = "iou") -> "OfflineData":
+        """``reward``: "iou" (the recorded equation-4 rewards) or "polar" (:func:`polar_rewards`); ``iou`` then
+        holds the per-observation polar values, so the reward head regresses the reward that is learnt."""
+        if reward not in ("iou", "polar"):
+            raise ValueError(f"reward must be 'iou' or 'polar', got {reward!r}")
         g, box, iou, act, rew, term, starts, steps = [], [], [], [], [], [], [], []
         offset = 0
         for ep in tqdm(ds.iterate_episodes(), total=ds.total_episodes, desc="load", disable=not progress):
             t = len(ep.rewards)
             g.append(grey(ep.observations["mask"]))
             box.append(ep.observations["goal_box"].astype(np.float32))
-            iou.append(np.asarray(ep.infos["iou"], dtype=np.float32))
+            if reward == "iou":
+                per_obs, per_step = np.asarray(ep.infos["iou"], dtype=np.float32), ep.rewards
+            else:
+                per_obs, per_step = polar_rewards(ep.infos)
+            iou.append(per_obs)
             act.append(np.concatenate([ep.actions, np.zeros((1, ep.actions.shape[1]))]).astype(np.float32))
-            rew.append(np.append(ep.rewards, 0.0).astype(np.float32))
+            rew.append(np.append(per_step, 0.0).astype(np.float32))
             term.append(np.append(ep.terminations, False))
             starts.append(offset)
             steps.append(t)

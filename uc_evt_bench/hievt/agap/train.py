@@ -40,7 +40,7 @@ MUST_MATCH = ("dataset_id", "seed", "agap", "cql")  # what a resumed run may not
 
 def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
     with datasets_root(cfg.datasets_root):
-        return OfflineData.from_minari(minari.load_dataset(cfg.dataset_id), progress=progress)
+        return OfflineData.from_minari(minari.load_dataset(cfg.dataset_id), progress=progress, reward=cfg.cql.reward)
 
 
 def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = True) -> Path:
@@ -92,7 +92,7 @@ def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator
     ck = torch.load(path, map_location="cpu", weights_only=True)
     if ck.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(f"{path} is not an AGAP checkpoint")
-    mine, theirs = cfg.to_dict(), ck["config"]
+    mine, theirs = cfg.to_dict(), TrainConfig.from_dict(ck["config"]).to_dict()  # fields added since: defaults
     changed = [k for k in MUST_MATCH if mine[k] != theirs[k]]
     if changed:
         raise ValueError(f"{path} was trained with other {', '.join(changed)}: {[theirs[k] for k in changed]}; "

@@ -1,0 +1,31 @@
+"""Table 3's ablations of HIEVT, each the full agent over differently trained AGAP weights.
+
+- ``hievt-vector-goal``: the goal box enters the aligner as its four numbers beside the CNN features, not as
+  an image plane (``--goal-input vector``);
+- ``hievt-no-reward-regression``: no auxiliary reward head loss (``--aux-weight 0``);
+- ``hievt-polar-reward``: trained on the env's rho/theta reward instead of the IoU reward (``--reward polar``).
+
+Everything else (data, updates, seed, aligner) is that of the shipped ``hievt`` weights (docs/agap.md).
+"""
+
+from __future__ import annotations
+
+from uc_evt_bench.assets import ASSETS
+from uc_evt_bench.hievt.agent import HIEVTAgent
+
+WEIGHTS = ASSETS / "weights"
+
+
+class HIEVTVectorGoal(HIEVTAgent):
+    def __init__(self, **kwargs):
+        super().__init__(weights=WEIGHTS / "agap_flexibleroom_vector_goal.pt", **kwargs)
+
+
+class HIEVTNoRewardRegression(HIEVTAgent):
+    def __init__(self, **kwargs):
+        super().__init__(weights=WEIGHTS / "agap_flexibleroom_no_reward_regression.pt", **kwargs)
+
+
+class HIEVTPolarReward(HIEVTAgent):
+    def __init__(self, **kwargs):
+        super().__init__(weights=WEIGHTS / "agap_flexibleroom_polar_reward.pt", **kwargs)
