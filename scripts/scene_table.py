@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 import uc_evt_bench
-from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS
+from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S
 from uc_evt_bench.oracle import StatePIDOracle
 from uc_evt_bench.world.navigation import PathPlanner
 from uc_evt_bench.world.terrain import elevation_levels
@@ -40,17 +40,27 @@ FIRST_SEED = 1000
 
 
 class PlannedOracle:
-    """The state-PID oracle, but around obstacles: when no straight walk joins it to the target, it drives along a
-    path planned over the tracker's free cells. Privileged (reads the world); it checks that the scene's navigation
-    lets a tracker go wherever the target goes, which the straight-line PID cannot show among clutter."""
+    """The state-PID oracle, but around obstacles: a check that the tracker can go wherever the target goes.
+
+    Privileged (reads the world). While a straight walk joins tracker and target and the target is visible, it
+    is the paper's state PID, except that it turns at full rate once the target is more than 30° off-centre
+    (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave the 90° view). Otherwise
+    it drives along a path planned over the tracker's free cells to where the target is: full speed when the
+    next waypoint is within 20° of its heading, slower as the heading error grows, turning at full rate
+    towards the waypoint. It does not respect rho* while it chases: it measures feasibility, not the task.
+    """
 
     privileged = True
+    VIEW_KEEP_DEG = 30.0  # beyond this bearing the oracle turns at full rate to keep the target in view
+    REPLAN_STEPS = 3  # Dijkstra over the whole grid every 3rd step (0.3 s) is enough at walking speed
+    WAYPOINT_REACHED_M = 0.4
 
     def __init__(self, env):
-        self.world, self.pid = env.unwrapped.world, StatePIDOracle()
+        self.env, self.pid = env, StatePIDOracle()
 
     def reset(self, seed: int | None = None) -> None:
         """Call after ``env.reset``: the layout (and so the planner) may be new."""
+        self.world = self.env.unwrapped.world
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
         self.path, self.replan = [], 0
@@ -58,20 +68,26 @@ class PlannedOracle:
     def act(self, observation, info) -> np.ndarray:
         action = self.pid.act(observation, info)
         t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
-        if info["rho"] < 250.0 or self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
+        if info["target_visible"] and self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
+            if abs(info["theta"]) > self.VIEW_KEEP_DEG:
+                action[1] = np.sign(info["theta"])
             return action
-        if self.replan <= 0 or not self.path:  # Dijkstra over the whole grid: every 5th step is enough
-            self.path, self.replan = self.planner.plan((t.x, t.y), (g.x, g.y)) or [], 5
+        if self.replan <= 0 or not self.path:
+            self.path, self.replan = self.planner.plan((t.x, t.y), (g.x, g.y)) or [], self.REPLAN_STEPS
         self.replan -= 1
-        while len(self.path) > 1 and math.hypot(self.path[0][0] - t.x, self.path[0][1] - t.y) < 0.3:
+        while len(self.path) > 1 and math.hypot(self.path[0][0] - t.x, self.path[0][1] - t.y) < self.WAYPOINT_REACHED_M:
             self.path.pop(0)
-        path = self.path
-        if not path:
+        if not self.path:  # the tracker stands where no path starts (pressed against an obstacle): face the target
+            action[1] = np.sign(info["theta"])
             return action
-        wx, wy = path[0]
-        err = math.degrees((math.atan2(wy - t.y, wx - t.x) - t.yaw + math.pi) % (2 * math.pi) - math.pi)
-        linear = max(float(action[0]), 0.6) if abs(err) < 30 else 0.2 if abs(err) < 60 else 0.0
-        return np.array([linear, np.clip(-err / ANGULAR_SCALE_DPS, -1.0, 1.0)], dtype=np.float32)
+        wx, wy = self.path[0]
+        right_deg = -math.degrees((math.atan2(wy - t.y, wx - t.x) - t.yaw + math.pi) % (2 * math.pi) - math.pi)
+        err = abs(right_deg)
+        linear = 1.0 if err < 20 else 0.6 if err < 45 else 0.2 if err < 90 else 0.0
+        if info["rho"] < 150.0:
+            linear = 0.0
+        turn_per_step = ANGULAR_SCALE_DPS * DT_S  # a full-rate command turns this much in one step
+        return np.array([linear, np.clip(right_deg / turn_per_step, -1.0, 1.0)], dtype=np.float32)
 
 
 def layout_stats(env) -> dict:
