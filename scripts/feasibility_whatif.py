@@ -1,0 +1,53 @@
+"""What-if runs of the feasibility oracle with the tracker's or the target's limits changed in this process only.
+
+The benchmark's constants are the paper's: top speed 1 m/s (``LINEAR_SCALE_MPS``), turn rate 30°/s
+(``ANGULAR_SCALE_DPS``), and the target's speed segments at ×0.8–1.2 of its nominal speed
+(``WalkStyle.speed_factor``). This script patches them before any env is made, runs
+``scene_table.PlannedOracle`` on seeds 1000, 1001, … and prints one line per scene, so one can see which
+limit makes a scene infeasible. The oracle's PID keeps its normalised output, so with ``--top-speed`` its
+speed in m/s scales by the same factor. Nothing here changes the registered envs.
+
+Usage: python scripts/feasibility_whatif.py [--top-speed 1.5] [--turn-rate 30] [--target-factor 0.8 1.2]
+       [--target-speed 1.0] [--episodes 20] --env UCEVT-Supermarket-v0 ...
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--top-speed", type=float, default=1.0, help="tracker speed at action[0] = 1 [m/s]")
+    ap.add_argument("--turn-rate", type=float, default=30.0, help="tracker turn rate at action[1] = 1 [deg/s]")
+    ap.add_argument("--target-factor", type=float, nargs=2, default=(0.8, 1.2), metavar=("LOW", "HIGH"),
+                    help="range of the target's speed segments, as factors on its nominal speed")
+    ap.add_argument("--target-speed", type=float, default=1.0, help="the target's nominal speed [m/s]")
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--env", nargs="+", required=True)
+    args = ap.parse_args()
+
+    import uc_evt_bench.envs.tracking_env as tracking_env
+    import uc_evt_bench.world.walker as walker
+
+    tracking_env.LINEAR_SCALE_MPS, tracking_env.ANGULAR_SCALE_DPS = args.top_speed, args.turn_rate
+    names = list(walker.WalkStyle.__dataclass_fields__)
+    defaults = list(walker.WalkStyle.__init__.__defaults__)
+    defaults[names.index("speed_factor")] = tuple(args.target_factor)
+    walker.WalkStyle.__init__.__defaults__ = tuple(defaults)  # every Walker's default style
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import scene_table
+
+    scene_table.ANGULAR_SCALE_DPS = args.turn_rate  # the oracle's full-rate turn per step
+    for env_id in args.env:
+        r = scene_table.oracle_run(env_id, args.target_speed, args.episodes, planned=True)
+        print(f"top speed {args.top_speed} m/s, turn {args.turn_rate} deg/s, target x{args.target_factor[0]}-"
+              f"{args.target_factor[1]} of {args.target_speed} m/s | {env_id} | SR {r['SR']:.2f} | hidden "
+              f"{100 * r['hidden']:.1f} % | failed {r['failed']}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
