@@ -23,7 +23,7 @@ from uc_evt_bench.geometry import Box, clip_bbox
 from uc_evt_bench.hievt.goal import neutral_box
 from uc_evt_bench.world.camera import target_box
 
-DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_demo.pt"
+DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"
 
 
 class HIEVTAgent:
