@@ -12,8 +12,8 @@ prints a Markdown table:
 - ``cover %``: share of the scene's area that is blocked (obstacles, walls,
   cliff bands);
 - ``SR PID @ v``: the state-PID oracle's success rate (episodes that reach 500 steps);
-- ``SR planned @ v``: the same for ``PlannedOracle``, which drives around obstacles along a planned path when
-  no straight walk reaches the target (a check that the tracker can go wherever the target goes).
+- ``SR planned @ v``: the same for ``PlannedOracle``, the feasibility oracle: the PID in the open, a planned
+  path whenever a straight walk is blocked or the target is hidden (can a tracker keep up with the target?).
 
 ``hidden %`` is measured with the first oracle of ``--oracle``.
 Usage: python scripts/scene_table.py [--env ID ...] [--episodes 20] [--speeds 0.5 1.0 2.0] [--oracle both]
