@@ -121,3 +121,15 @@ def test_metadata_helper_matches_the_documented_fields():
 
     assert set(metadata("x", False, {})) == set(METADATA_FIELDS) - {"traces", "notes"}
     json.dumps(metadata("x", False, {}))
+
+
+def test_end_reasons_must_fit_the_length_but_a_loss_may_end_the_last_step(board, copy_of):
+    from uc_evt_bench.leaderboard.schema import _check_record
+
+    record = json.loads((board / "bbox-pid" / "main.json").read_text())["episodes"][0]
+    horizon = record["max_steps"]
+    assert _check_record({**record, "length": horizon, "end_reason": "max_steps"}, "r") == []
+    assert _check_record({**record, "length": horizon, "end_reason": "lost"}, "r") == []  # lost on step 500
+    assert _check_record({**record, "length": horizon - 1, "end_reason": "collision"}, "r") == []
+    problems = _check_record({**record, "length": horizon - 1, "end_reason": "max_steps"}, "r")
+    assert [p.what for p in problems] == [f"end_reason 'max_steps' does not fit length {horizon - 1} of {horizon}"]

@@ -147,7 +147,9 @@ def _check_record(r: dict, where: str) -> list[Problem]:
         out.append(Problem(where, f"length {r['length']} is outside 1..max_steps ({r['max_steps']})"))
     if r["end_reason"] not in END_REASONS:
         out.append(Problem(where, f"end_reason {r['end_reason']!r} is not one of {END_REASONS}"))
-    elif (r["end_reason"] == "max_steps") != (r["length"] >= r["max_steps"]):
+    elif r["end_reason"] == "max_steps" and r["length"] < r["max_steps"]:
+        # (A loss or a collision may end an episode on its last step: the env reports the termination, and
+        # the episode still counts as reaching the horizon, uc_evt_bench.runner.metrics.)
         out.append(Problem(where, f"end_reason {r['end_reason']!r} does not fit length {r['length']} of "
                                   f"{r['max_steps']}"))
     rows = r["schedule"]

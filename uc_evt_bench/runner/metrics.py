@@ -3,7 +3,9 @@
 - AR: mean accumulated reward (the record's ``return``);
 - EL: mean episode length in steps;
 - SR: fraction of episodes that reach the horizon (``length >= max_steps``,
-  500 in the paper). Every episode counts: short ones are never dropped.
+  500 in the paper, "the percentage of episodes reaching 500 steps"), so an
+  episode lost or collided on its very last step counts as reaching it. Every
+  episode counts: short ones are never dropped.
 """
 
 from __future__ import annotations
