@@ -5,7 +5,9 @@
 - ``hievt-no-reward-regression``: no auxiliary reward head loss (``--aux-weight 0``);
 - ``hievt-polar-reward``: trained on the env's rho/theta reward instead of the IoU reward (``--reward polar``).
 
-Everything else (data, updates, seed, aligner) is that of the shipped ``hievt`` weights (docs/agap.md).
+Data, seed, batch size, learning rate and aligner are those of the shipped ``hievt``; each was trained for
+2,000 updates (the shipped ``hievt`` for 8,000), so compare them with ``hievt`` at update 2,000 of the same run
+(README, "Table 3").
 """
 
 from __future__ import annotations
