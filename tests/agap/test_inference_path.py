@@ -1,10 +1,13 @@
 """The control-loop path of AGAPPolicy.act gives exactly the actions of the training-time forward pass."""
 
 import numpy as np
+import pytest
 import torch
 
-from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, planes
-from uc_evt_bench.hievt.agap.policy import load_policy
+from uc_evt_bench.hievt.agap.config import AGAPConfig
+from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, network_input
+from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
 
 
@@ -17,8 +20,18 @@ def test_numpy_goal_plane_marks_the_same_pixels():
     assert plane.sum() == 16 * 32 and plane[16, 24] == 1 and plane[15, 24] == 0 and plane[16, 23] == 0
 
 
-def test_fast_path_equals_the_training_forward_pass():
-    policy = load_policy(DEFAULT_WEIGHTS)
+def _policy(goal_input: str) -> AGAPPolicy:
+    """The shipped weights for the paper's image goal; a seeded fresh network for the other goal inputs."""
+    if goal_input == "image":
+        return load_policy(DEFAULT_WEIGHTS)
+    cfg = AGAPConfig(goal_input=goal_input)
+    torch.manual_seed(0)
+    return AGAPPolicy(cfg, RecurrentTrunk(cfg).eval(), TanhGaussianActor(cfg).eval())
+
+
+@pytest.mark.parametrize("goal_input", ["image", "vector", "none"])
+def test_fast_path_equals_the_training_forward_pass(goal_input):
+    policy = _policy(goal_input)
     rng = np.random.default_rng(1)
     masks = (rng.random((12, 64, 64, 3)) * 255).astype(np.uint8)
     boxes = [(0.5, 0.55, 0.1, 0.3 + 0.02 * k) for k in range(12)]
@@ -26,8 +39,9 @@ def test_fast_path_equals_the_training_forward_pass():
     fast = [policy.act(m, b) for m, b in zip(masks, boxes)]
     policy.reset()
     for m, b, a in zip(masks, boxes, fast):
-        x = planes(torch.from_numpy(grey(m))[None, None], torch.tensor(b, dtype=torch.float32)[None, None])
+        x, goal = network_input(goal_input, torch.from_numpy(grey(m))[None, None],
+                                torch.tensor(b, dtype=torch.float32)[None, None])
         with torch.no_grad():
-            _, h, policy._state = policy.trunk(x, policy._state)
+            _, h, policy._state = policy.trunk(x, policy._state, goal)
             slow, _ = policy.actor(h[0, 0], deterministic=True)
         np.testing.assert_array_equal(a, slow.numpy())

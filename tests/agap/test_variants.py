@@ -14,7 +14,7 @@ from uc_evt_bench.data.episode import TeacherConfig
 from uc_evt_bench.data.records import goal_box
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
-from uc_evt_bench.hievt.agap.inputs import grey, network_input
+from uc_evt_bench.hievt.agap.inputs import network_input
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
 from uc_evt_bench.hievt.agap.replay import OfflineData, polar_rewards
 
@@ -44,28 +44,19 @@ def test_the_goal_reaches_the_network_as_configured():
 
 
 @pytest.mark.parametrize("goal_input", ["vector", "none"])
-def test_variant_trains_saves_and_its_fast_path_equals_the_training_pass(tmp_path, tiny_root, goal_input):
+def test_variant_trains_saves_reloads_and_reads_its_goal_as_configured(tmp_path, tiny_root, goal_input):
     with datasets_root(tiny_root):
         data = OfflineData.from_minari(minari.load_dataset("test/flexibleroom/tiny-v0"))
     cfg = AGAPConfig(goal_input=goal_input)
     algo = CQLSAC(cfg, SMALL, seed=1)
     losses = algo.update(data.sample(np.random.default_rng(0), data.sequence_starts(8), 4, 8))
     assert all(math.isfinite(v) for v in losses.values())
-    AGAPPolicy(cfg, algo.trunk, algo.actor).save(tmp_path / "p.pt")
+    original = AGAPPolicy(cfg, algo.trunk, algo.actor)
+    original.save(tmp_path / "p.pt")
     policy = load_policy(tmp_path / "p.pt")
     assert policy.cfg.goal_input == goal_input
-    rng = np.random.default_rng(2)
-    masks = (rng.random((6, 64, 64, 3)) * 255).astype(np.uint8)
-    boxes = [(0.5, 0.55, 0.1, 0.3 + 0.05 * k) for k in range(6)]
-    policy.reset()
-    fast = [policy.act(m, b) for m, b in zip(masks, boxes)]
-    policy.reset()
-    for m, b, a in zip(masks, boxes, fast):
-        x, goal = network_input(goal_input, torch.from_numpy(grey(m))[None, None], torch.tensor([[b]]))
-        with torch.no_grad():
-            _, h, policy._state = policy.trunk(x, policy._state, goal)
-            slow, _ = policy.actor(h[0, 0], deterministic=True)
-        np.testing.assert_array_equal(a, slow.numpy())
+    masks = (np.random.default_rng(2).random((1, 64, 64, 3)) * 255).astype(np.uint8)
+    assert np.array_equal(original.act(masks[0], (0.5, 0.5, 0.1, 0.3)), policy.act(masks[0], (0.5, 0.5, 0.1, 0.3)))
     # the goal changes the vector-goal policy's action and never the goal-free one's
     policy.reset()
     a1 = policy.act(masks[0], (0.5, 0.5, 0.1, 0.3))
