@@ -1,0 +1,63 @@
+"""Time one AGAP control step (mask + goal box → action, LSTM state carried) on one CPU thread.
+
+Masks come from a seeded FlexibleRoom rollout of the state-PID oracle (collected before timing), the goal
+box from the instruction in force; only ``AGAPPolicy.act`` is timed, ``--steps`` times after ``--warmup``.
+
+Usage: python scripts/bench_agap.py [--weights envs_assets/weights/agap_flexibleroom.pt] [--steps 3000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import uc_evt_bench  # noqa: F401
+from uc_evt_bench.data.records import goal_box
+from uc_evt_bench.hievt.agap.policy import load_policy
+from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
+from uc_evt_bench.oracle import StatePIDOracle
+
+
+def rollout(steps: int, seed: int = 0) -> list[tuple[np.ndarray, tuple]]:
+    env, oracle = gym.make("UCEVT-FlexibleRoom-v0"), StatePIDOracle()
+    frames, k = [], 0
+    while len(frames) < steps:
+        obs, info = env.reset(seed=seed + k)
+        oracle.reset()
+        done = False
+        while not done and len(frames) < steps:
+            frames.append((obs["mask"], goal_box(info["goal_rho"], info["goal_theta"])))
+            obs, _r, term, trunc, info = env.step(oracle.act(obs, info))
+            done = term or trunc
+        k += 1
+    env.close()
+    return frames
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--weights", default=str(DEFAULT_WEIGHTS))
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--warmup", type=int, default=200)
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    policy = load_policy(args.weights)
+    frames = rollout(args.steps + args.warmup)
+    policy.reset()
+    times = []
+    for k, (mask, box) in enumerate(frames):
+        t0 = time.perf_counter()
+        policy.act(mask, box)
+        if k >= args.warmup:
+            times.append(time.perf_counter() - t0)
+    ms = np.array(times) * 1000.0
+    print(f"AGAP step, 1 thread, {len(ms)} steps: median {np.median(ms):.3f} ms, p90 {np.percentile(ms, 90):.3f} ms, "
+          f"mean {ms.mean():.3f} ms ({1000.0 / ms.mean():.0f} steps/s)")
+
+
+if __name__ == "__main__":
+    main()
