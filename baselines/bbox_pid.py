@@ -23,7 +23,7 @@ import numpy as np
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, LINEAR_SCALE_MPS
 from uc_evt_bench.geometry import clip_bbox, polar_to_bbox
 from uc_evt_bench.oracle import PID, PIDGains
-from uc_evt_bench.task.goals import Goal, shifted
+from uc_evt_bench.task.goals import CLOSE, FAR, LEFT, RIGHT, Goal, shifted
 from uc_evt_bench.world.camera import target_box
 
 MAX_LINEAR_CMPS = LINEAR_SCALE_MPS * 100.0
@@ -36,7 +36,7 @@ TUNED_SPEED_GAINS = PIDGains(6.0, 0.6, 0.12)
 TUNED_ANGLE_GAINS = PIDGains(1.0, 0.05, 0.05)
 
 # The keyword rules. Goals are the paper's four (appendix B); steps are Table 4's relative changes.
-CLOSE, FAR, LEFT, RIGHT, NEUTRAL = Goal(200, 0), Goal(450, 0), Goal(350, -20), Goal(350, 20), Goal(350, 0)
+NEUTRAL = Goal(350.0, 0.0)
 STEP_RHO_CM, STEP_THETA_DEG = 150.0, 20.0
 FARTHER_WORDS, CLOSER_WORDS = {"further", "greater", "increase"}, {"closer", "reduce"}
 SIDE_MOTION_WORDS = {"shift", "move", "along"}  # "move left" shifts the goal; "keep ... on the left" sets it

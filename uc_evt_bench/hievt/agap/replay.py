@@ -9,6 +9,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from uc_evt_bench.hievt.agap.config import REWARDS
 from uc_evt_bench.hievt.agap.inputs import grey
 from uc_evt_bench.task.reward import tracking_reward
 
@@ -49,8 +50,8 @@ class OfflineData:
     def from_minari(cls, ds: minari.MinariDataset, progress: bool = False, reward: str = "iou") -> "OfflineData":
         """``reward``: "iou" (the recorded equation-4 rewards) or "polar" (:func:`polar_rewards`); ``iou`` then
         holds the per-observation polar values, so the reward head regresses the reward that is learnt."""
-        if reward not in ("iou", "polar"):
-            raise ValueError(f"reward must be 'iou' or 'polar', got {reward!r}")
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
         g, box, iou, act, rew, term, starts, steps = [], [], [], [], [], [], [], []
         offset = 0
         for ep in tqdm(ds.iterate_episodes(), total=ds.total_episodes, desc="load", disable=not progress):
