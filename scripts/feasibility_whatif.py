@@ -7,8 +7,11 @@ The benchmark's constants are the paper's: top speed 1 m/s (``LINEAR_SCALE_MPS``
 limit makes a scene infeasible. The oracle's PID keeps its normalised output, so with ``--top-speed`` its
 speed in m/s scales by the same factor. Nothing here changes the registered envs.
 
+``--target-waits AFTER MAX`` makes the target a user who waits for their follower: once it has been out of the
+tracker's sight for AFTER seconds it stands still, for at most MAX seconds per disappearance.
+
 Usage: python scripts/feasibility_whatif.py [--top-speed 1.5] [--turn-rate 30] [--target-factor 0.8 1.2]
-       [--target-speed 1.0] [--episodes 20] --env UCEVT-Supermarket-v0 ...
+       [--target-speed 1.0] [--target-waits 2 3] [--episodes 20] --env UCEVT-Supermarket-v0 ...
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ def main() -> None:
     ap.add_argument("--target-factor", type=float, nargs=2, default=(0.8, 1.2), metavar=("LOW", "HIGH"),
                     help="range of the target's speed segments, as factors on its nominal speed")
     ap.add_argument("--target-speed", type=float, default=1.0, help="the target's nominal speed [m/s]")
+    ap.add_argument("--target-waits", type=float, nargs=2, default=None, metavar=("AFTER_S", "MAX_S"),
+                    help="the target stands still once hidden this long, for at most this long")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--env", nargs="+", required=True)
     args = ap.parse_args()
@@ -38,6 +43,8 @@ def main() -> None:
     defaults[names.index("speed_factor")] = tuple(args.target_factor)
     walker.WalkStyle.__init__.__defaults__ = tuple(defaults)  # every Walker's default style
 
+    if args.target_waits:
+        _target_waits_for_follower(*args.target_waits)
     sys.path.insert(0, str(Path(__file__).parent))
     import scene_table
 
@@ -45,8 +52,31 @@ def main() -> None:
     for env_id in args.env:
         r = scene_table.oracle_run(env_id, args.target_speed, args.episodes, planned=True)
         print(f"top speed {args.top_speed} m/s, turn {args.turn_rate} deg/s, target x{args.target_factor[0]}-"
-              f"{args.target_factor[1]} of {args.target_speed} m/s | {env_id} | SR {r['SR']:.2f} | hidden "
+              f"{args.target_factor[1]} of {args.target_speed} m/s, waits {args.target_waits} | {env_id} | SR {r['SR']:.2f} | hidden "
               f"{100 * r['hidden']:.1f} % | failed {r['failed']}", flush=True)
+
+
+def _target_waits_for_follower(after_s: float, max_s: float) -> None:
+    """Patch the env so the target holds still while hidden for ``after_s`` .. ``after_s + max_s`` seconds."""
+    import uc_evt_bench.envs.tracking_env as tracking_env
+    import uc_evt_bench.world.walker as walker
+
+    walk = walker.Walker.step
+
+    def walker_step(self, dt, planner, rng, tracker_xy=None):
+        if getattr(self, "holding", False):
+            self.speed_mps = 0.0
+            return
+        walk(self, dt, planner, rng, tracker_xy)
+
+    env_step = tracking_env.UCEVTEnv.step
+
+    def step(self, action):
+        hidden_s = self.lost_steps * tracking_env.DT_S
+        self.world.target.walker.holding = after_s <= hidden_s < after_s + max_s
+        return env_step(self, action)
+
+    walker.Walker.step, tracking_env.UCEVTEnv.step = walker_step, step
 
 
 if __name__ == "__main__":

@@ -136,3 +136,15 @@ def test_reset_info_names_the_target_and_its_speed(make_env):
     assert env.unwrapped.world.target.walker.nominal_speed_mps == 2.0
     _, info = make_env().reset(seed=9)
     assert 0.5 <= info["target_speed_mps"] <= 1.0
+
+
+def test_a_speed_range_draws_each_episodes_speed_within_it(make_env):
+    env = make_env(target_speed_mps=(1.5, 2.0))
+    speeds = {env.reset(seed=s)[1]["target_speed_mps"] for s in range(6)}
+    assert len(speeds) == 6 and all(1.5 <= v <= 2.0 for v in speeds)
+    # None is the default range (0.5, 1.0): the same draw, so the same speed for one seed
+    assert make_env().reset(seed=4)[1]["target_speed_mps"] == make_env(target_speed_mps=(0.5, 1.0)).reset(seed=4)[1][
+        "target_speed_mps"]
+    for bad in ((2.0, 1.5), (1.0,), -0.1, 6.0, "fast"):
+        with pytest.raises(ValueError, match=r"target_speed_mps must be a speed in \[0, 5\] m/s, a \(low, high\)"):
+            make_env(target_speed_mps=bad)

@@ -24,6 +24,17 @@ DEFAULT_TARGET_SPEED_MPS = (0.5, 1.0)  # drawn per episode unless fixed
 DISTRACTOR_SPEED_MPS = (0.5, 1.2)
 
 
+def _speed_range(target_speed_mps) -> tuple[float, float]:
+    """The ``target_speed_mps`` argument as the (low, high) range each episode's speed is drawn from."""
+    if target_speed_mps is None:
+        return DEFAULT_TARGET_SPEED_MPS
+    pair = (target_speed_mps, target_speed_mps) if np.isscalar(target_speed_mps) else tuple(target_speed_mps)
+    if not (len(pair) == 2 and all(isinstance(v, (int, float)) for v in pair) and 0.0 <= pair[0] <= pair[1] <= 5.0):
+        raise ValueError("target_speed_mps must be a speed in [0, 5] m/s, a (low, high) range within it, or None, "
+                         f"got {target_speed_mps!r}")
+    return float(pair[0]), float(pair[1])
+
+
 class UCEVTEnv(gym.Env):
     """User-Centric Embodied Visual Tracking: follow a walking person where a changing instruction says.
 
@@ -76,7 +87,8 @@ class UCEVTEnv(gym.Env):
     spot with the target 250–450 cm away within ±25° of its heading, in line
     of sight; distractors start at least 2 m from the tracker. Appearances
     are drawn without replacement from the 18 humanoid variants. The target's
-    nominal speed is ``target_speed_mps`` (drawn in [0.5, 1.0] m/s if None);
+    nominal speed is ``target_speed_mps``: a speed in m/s, or a ``(low, high)``
+    range it is drawn from per episode ([0.5, 1.0] m/s if None);
     its actual speed varies ×0.8–1.2 in segments of 2–6 s, with pauses.
 
     ## Episode end
@@ -131,8 +143,7 @@ class UCEVTEnv(gym.Env):
             raise ValueError(f"n_switches must be an int in [0, max_steps), got {n_switches!r}")
         if not 0.0 <= relative_share <= 1.0:
             raise ValueError(f"relative_share must be in [0, 1], got {relative_share!r}")
-        if target_speed_mps is not None and not 0.0 <= target_speed_mps <= 5.0:
-            raise ValueError(f"target_speed_mps must be in [0, 5] m/s or None, got {target_speed_mps!r}")
+        target_speed_mps = _speed_range(target_speed_mps)
         self.spec_scene, self.render_mode = spec, render_mode
         self.obs_size, self.n_switches, self.relative_share = obs_size, n_switches, relative_share
         self.distractors = spec.distractors if distractors is None else int(distractors)
@@ -157,7 +168,8 @@ class UCEVTEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         layout_rng = rng if self.randomise else np.random.default_rng(self.layout_seed)
-        speed = self.target_speed_mps if self.target_speed_mps is not None else float(rng.uniform(*DEFAULT_TARGET_SPEED_MPS))
+        low, high = self.target_speed_mps
+        speed = low if low == high else float(rng.uniform(low, high))
         self.world.reset(rng, layout_rng, self.distractors, speed, DISTRACTOR_SPEED_MPS)
         self.schedule = make_schedule(rng, self.instruction_space.instructions, self.n_switches, self.relative_share,
                                       self.max_steps)

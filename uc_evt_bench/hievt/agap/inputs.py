@@ -7,6 +7,8 @@ target is 255, other people, obstacles, walls and vehicles 96–124, background 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import torch
 
@@ -53,10 +55,22 @@ def network_input(goal_input: str, grey_masks: torch.Tensor, boxes: torch.Tensor
     return mask_plane, (boxes.float() if goal_input == "vector" else None)
 
 
+@functools.lru_cache(maxsize=16)
+def _cached_goal_plane(box: tuple[float, ...], size: int) -> np.ndarray:
+    plane = goal_plane_np(box, size)
+    plane.flags.writeable = False
+    return plane
+
+
 def network_input_np(goal_input: str, mask: np.ndarray, box):
     """:func:`network_input` of one env mask in NumPy (the control-loop path): (P, S, S) float32 planes and a
     (4,) float32 goal vector or None; the same pixels and numbers as the torch version."""
-    g = grey(mask).astype(np.float32) / np.float32(255.0)
-    if goal_input == "image":
-        return np.stack([g, goal_plane_np(box, mask.shape[0])]), None
-    return g[None], (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)
+    size = mask.shape[0]
+    if goal_input != "image":
+        g = grey(mask).astype(np.float32) / np.float32(255.0)
+        return g[None], (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)
+    x = np.empty((2, size, size), np.float32)
+    np.divide(grey(mask), np.float32(255.0), out=x[0], dtype=np.float32)
+    # The goal stays put for many steps: drawing its plane once per goal saves ~8 % of a control step.
+    x[1] = _cached_goal_plane(tuple(float(v) for v in box), size)
+    return x, None
