@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
-from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, network_input
+from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
@@ -18,6 +18,18 @@ def test_numpy_goal_plane_marks_the_same_pixels():
     # a box over pixel columns 24..39 and rows 16..47: centres (k + 0.5) / 64 inside |c - 0.5| <= 0.125 / 0.25
     plane = goal_plane_np((0.5, 0.5, 0.25, 0.5), 64)
     assert plane.sum() == 16 * 32 and plane[16, 24] == 1 and plane[15, 24] == 0 and plane[16, 23] == 0
+
+
+def test_control_loop_input_follows_each_new_goal_and_keeps_no_stale_plane():
+    rng = np.random.default_rng(1)
+    mask = rng.integers(0, 256, (64, 64, 3), dtype=np.uint8)
+    boxes = [(0.5, 0.5, 0.25, 0.5), (0.3, 0.6, 0.1, 0.2), (0.5, 0.5, 0.25, 0.5), np.float32([0.7, 0.4, 0.2, 0.3])]
+    for box in boxes:  # goals come back and come as float32: each time the plane of that box
+        x, goal = network_input_np("image", mask, box)
+        assert goal is None and x.dtype == np.float32 and x.flags.writeable
+        assert np.array_equal(x, np.stack([grey(mask).astype(np.float32) / np.float32(255.0), goal_plane_np(box, 64)]))
+        x[1] = 7.0  # a caller writing into its input must not change the next step's plane
+    assert network_input_np("image", mask, boxes[0])[0][1].sum() == 16 * 32
 
 
 def _policy(goal_input: str) -> AGAPPolicy:
