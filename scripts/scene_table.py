@@ -54,7 +54,6 @@ class PlannedOracle:
     VIEW_KEEP_DEG = 30.0  # beyond this bearing the oracle turns at full rate to keep the target in view
     REPLAN_STEPS = 3  # Dijkstra over the whole grid every 3rd step (0.3 s) is enough at walking speed
     WAYPOINT_REACHED_M = 0.4
-    LOOKAHEAD_M = 1.2  # within this of a waypoint it aims at the next one when the straight walk there is free
 
     def __init__(self, env):
         self.env, self.pid = env, StatePIDOracle()
@@ -66,25 +65,6 @@ class PlannedOracle:
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
         self.path, self.replan = [], 0
 
-    def _plan(self, start_xy, goal_xy) -> list:
-        """A path over the tracker's free cells; an end on a cell that is not free for the tracker's footprint
-        (pressed against a shelf after a slide, or a target walking closer to it than the tracker fits) moves to
-        the nearest free cell."""
-        ends = [self._nearest_free(xy) for xy in (start_xy, goal_xy)]
-        path = self.planner.plan(*ends) or []
-        if path and ends[1] != tuple(goal_xy):
-            path.append(tuple(goal_xy))
-        return path
-
-    def _nearest_free(self, xy) -> tuple:
-        grid = self.world.scene.grid
-        cell = grid.cell(*xy)
-        if grid.inside(*cell) and self.planner.free[cell]:
-            return tuple(xy)
-        cells = np.argwhere(self.planner.free)
-        i, j = cells[np.argmin(((cells - np.array(cell)) ** 2).sum(1))]
-        return grid.centre(int(i), int(j))
-
     def act(self, observation, info) -> np.ndarray:
         action = self.pid.act(observation, info)
         t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
@@ -93,17 +73,14 @@ class PlannedOracle:
                 action[1] = np.sign(info["theta"])
             return action
         if self.replan <= 0 or not self.path:
-            self.path, self.replan = self._plan((t.x, t.y), (g.x, g.y)), self.REPLAN_STEPS
+            self.path, self.replan = self.planner.plan((t.x, t.y), (g.x, g.y)) or [], self.REPLAN_STEPS
         self.replan -= 1
         while len(self.path) > 1 and math.hypot(self.path[0][0] - t.x, self.path[0][1] - t.y) < self.WAYPOINT_REACHED_M:
             self.path.pop(0)
-        if not self.path:  # no free cell joins tracker and target: face the target
+        if not self.path:  # the tracker stands where no path starts (pressed against an obstacle): face the target
             action[1] = np.sign(info["theta"])
             return action
         wx, wy = self.path[0]
-        if (len(self.path) > 1 and math.hypot(wx - t.x, wy - t.y) < self.LOOKAHEAD_M
-                and self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(*self.path[1]))):
-            wx, wy = self.path[1]  # cut the corner: start the turn before the waypoint, as a 30°/s base must
         right_deg = -math.degrees((math.atan2(wy - t.y, wx - t.x) - t.yaw + math.pi) % (2 * math.pi) - math.pi)
         err = abs(right_deg)
         linear = 1.0 if err < 20 else 0.6 if err < 45 else 0.2 if err < 90 else 0.0
