@@ -73,3 +73,18 @@ def test_parallel_workers_write_the_same_episodes_in_order(tiny_root, tiny, tmp_
         for ours, theirs in zip(ds.iterate_episodes(), reference.iterate_episodes(range(ds.total_episodes))):
             assert np.array_equal(ours.actions, theirs.actions)
             assert np.array_equal(ours.observations["mask"], theirs.observations["mask"])
+
+
+def test_the_command_line_draws_the_targets_speed_up_to_2_m_s_under_the_users_env_kwargs(tmp_path, capsys):
+    from uc_evt_bench.data import collect as collect_module
+
+    collect_module.main(["--steps", "40", "--root", str(tmp_path), "--dataset-id", "test/cli/speeds-v0",
+                         "--env-kwargs", '{"max_steps": 20}', "--no-progress"])
+    with datasets_root(tmp_path):
+        ds = minari.load_dataset("test/cli/speeds-v0")
+        stored = collection_config(ds)
+        assert stored["env_kwargs"] == {"target_speed_mps": [0.5, 2.0], "max_steps": 20}
+        env = gym.make(stored["env_id"], **stored["env_kwargs"])
+        speeds = [env.reset(seed=s)[1]["target_speed_mps"] for s in episode_seeds(ds)]
+    assert len(speeds) == 2 and all(0.5 <= v <= 2.0 for v in speeds)
+    assert "test/cli/speeds-v0: 2 episodes, 40 steps" in capsys.readouterr().out

@@ -6,3 +6,6 @@
 - ``dataset``: create / append / load / replay the Minari dataset;
 - ``collect``: ``python -m uc_evt_bench.data.collect --steps N --workers W``.
 """
+
+# The dataset the shipped weights are trained on: the teacher meets targets from 0.5 to 2.0 m/s (see collect).
+DEFAULT_DATASET_ID = "ucevt/flexibleroom/noisy-pid-speeds-v0"

@@ -20,10 +20,13 @@ import gymnasium as gym
 import minari
 from tqdm import tqdm
 
+from uc_evt_bench.data import DEFAULT_DATASET_ID
 from uc_evt_bench.data import dataset as store
 from uc_evt_bench.data.episode import TeacherConfig, collect_episode
 
-DEFAULT_DATASET_ID = "ucevt/flexibleroom/noisy-pid-v0"
+# The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
+# env's default 0.5-1.0 m/s never sees a target outrun the tracker and kept SR 0.18 at 2.0 m/s (docs/agap.md).
+TRAIN_ENV_KWARGS = {"target_speed_mps": [0.5, 2.0]}
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,7 @@ class CollectConfig:
     """What a dataset is made of; two runs resume each other only if these agree."""
 
     env_id: str = "UCEVT-FlexibleRoom-v0"  # a train scene; its randomisation is on by default
-    env_kwargs: dict = field(default_factory=dict)  # extra env arguments (e.g. {"obs_size": 64})
+    env_kwargs: dict = field(default_factory=lambda: dict(TRAIN_ENV_KWARGS))  # env arguments (e.g. {"obs_size": 64})
     base_seed: int = 0  # episode k is reset with seed base_seed + k
     teacher: TeacherConfig = TeacherConfig()
 
@@ -114,7 +117,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--dataset-id", default=DEFAULT_DATASET_ID, help="Minari dataset id")
     p.add_argument("--root", default=None, help="Minari datasets folder (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
     p.add_argument("--env-id", default=CollectConfig.env_id)
-    p.add_argument("--env-kwargs", default="{}", help='JSON, e.g. \'{"obs_size": 64}\'')
+    p.add_argument("--env-kwargs", default="{}",
+                   help=f'JSON over the defaults {json.dumps(TRAIN_ENV_KWARGS)}, e.g. \'{{"obs_size": 96}}\'')
     p.add_argument("--base-seed", type=int, default=0)
     p.add_argument("--random-prob", type=float, default=TeacherConfig.random_prob)
     p.add_argument("--max-hold", type=int, default=TeacherConfig.max_hold)
@@ -124,7 +128,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])
-    config = CollectConfig(a.env_id, json.loads(a.env_kwargs), a.base_seed,
+    config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **json.loads(a.env_kwargs)}, a.base_seed,
                            TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed))
     ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
     print(f"{a.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps, "

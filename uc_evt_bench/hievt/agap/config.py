@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from uc_evt_bench.data import DEFAULT_DATASET_ID
+
 GOAL_INPUTS = ("image", "vector", "none")
 REWARDS = ("iou", "polar")
 
@@ -54,7 +56,7 @@ class CQLConfig:
 class TrainConfig:
     """One training run: data, budget, logging; ``agap`` and ``cql`` are the network and the algorithm."""
 
-    dataset_id: str = "ucevt/flexibleroom/noisy-pid-v0"
+    dataset_id: str = DEFAULT_DATASET_ID
     datasets_root: str | None = None  # Minari's datasets folder; None: $MINARI_DATASETS_PATH or ~/.minari/datasets
     run_dir: str = "runs/agap"  # log.csv, curves.png, checkpoint.pt, policy.pt
     updates: int = 20_000  # gradient updates in all
