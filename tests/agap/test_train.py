@@ -43,8 +43,10 @@ def test_sequences_stay_inside_episodes(data):
 
 def test_a_tiny_run_logs_evaluates_plots_and_checkpoints(tmp_path, data):
     cfg = _cfg(tmp_path, "run", updates=6, log_every=4, eval_every=6, eval_episodes=1, eval_max_steps=15,
-               checkpoint_every=3, plot=True)
+               checkpoint_every=3, snapshot_every=4, plot=True)
     run = train(cfg, data=data, progress=False)
+    assert sorted(p.name for p in run.glob("policy_*.pt")) == ["policy_4.pt"]  # every 4th update, kept
+    assert load_policy(run / "policy_4.pt").cfg == cfg.agap
     with open(run / "log.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["update"]) for r in rows] == [0, 4, 6]

@@ -66,6 +66,7 @@ class TrainConfig:
     eval_env_id: str = "UCEVT-FlexibleRoom-v0"
     eval_max_steps: int = 500  # episode horizon of the evaluation env
     checkpoint_every: int = 500  # updates between checkpoints (also written at the end)
+    snapshot_every: int = 1_000  # keep policy_<update>.pt this often (0: none), to choose among on held-out seeds
     plot: bool = True  # redraw curves.png at each evaluation and at the end
     seed: int = 0
     threads: int = 1  # torch intra-op threads: 1 is fastest on a shared 2-core machine (measured), 2 when idle

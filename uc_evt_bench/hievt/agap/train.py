@@ -2,8 +2,8 @@
 
     python -m uc_evt_bench.hievt.agap.train --run-dir runs/agap --updates 20000
 
-A run directory holds ``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything needed to resume) and
-``policy.pt`` (the inference policy). Running again with the same ``--run-dir`` resumes from the checkpoint
+A run directory holds ``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything needed to resume),
+``policy.pt`` (the inference policy) and ``policy_<update>.pt`` every ``--snapshot-every`` updates. Running again with the same ``--run-dir`` resumes from the checkpoint
 (``--updates`` may grow); the network, algorithm, dataset and seed must be those of the checkpoint.
 """
 
@@ -80,6 +80,8 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
             sums = {}
         if u % cfg.checkpoint_every == 0 or u == cfg.updates:
             _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0)
+        if cfg.snapshot_every and u % cfg.snapshot_every == 0:
+            _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
         if cfg.plot and (evaluating or u == cfg.updates):
             plot_curves(run / "log.csv", run / "curves.png")
     bar.close()
@@ -108,9 +110,13 @@ def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, up
           "algo": algo.state_dict(), "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
           "policy": policy.to_dict()}
     for name, obj in (("checkpoint.pt", ck), ("policy.pt", policy.to_dict())):
-        tmp = run / f".{name}.tmp"
-        torch.save(obj, tmp)
-        os.replace(tmp, run / name)  # a kill mid-write never leaves a broken checkpoint
+        _write_atomically(run, name, obj)
+
+
+def _write_atomically(run: Path, name: str, obj) -> None:
+    tmp = run / f".{name}.tmp"
+    torch.save(obj, tmp)
+    os.replace(tmp, run / name)  # a kill mid-write never leaves a broken file
 
 
 class _CSVLog:
