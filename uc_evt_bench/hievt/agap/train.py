@@ -3,8 +3,9 @@
     python -m uc_evt_bench.hievt.agap.train --run-dir runs/agap --updates 20000
 
 A run directory holds ``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything needed to resume),
-``policy.pt`` (the inference policy) and ``policy_<update>.pt`` every ``--snapshot-every`` updates. Running again with the same ``--run-dir`` resumes from the checkpoint
-(``--updates`` may grow); the network, algorithm, dataset and seed must be those of the checkpoint.
+``policy.pt`` (the inference policy) and ``policy_<update>.pt`` every ``--snapshot-every`` updates. Running
+again with the same ``--run-dir`` resumes from the checkpoint (``--updates`` may grow); the network, algorithm,
+dataset and seed must be those of the checkpoint.
 """
 
 from __future__ import annotations
