@@ -65,12 +65,11 @@ def _cached_goal_plane(box: tuple[float, ...], size: int) -> np.ndarray:
 def network_input_np(goal_input: str, mask: np.ndarray, box):
     """:func:`network_input` of one env mask in NumPy (the control-loop path): (P, S, S) float32 planes and a
     (4,) float32 goal vector or None; the same pixels and numbers as the torch version."""
-    size = mask.shape[0]
-    if goal_input != "image":
-        g = grey(mask).astype(np.float32) / np.float32(255.0)
-        return g[None], (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)
-    x = np.empty((2, size, size), np.float32)
+    size, image_goal = mask.shape[0], goal_input == "image"
+    x = np.empty((2 if image_goal else 1, size, size), np.float32)
     np.divide(grey(mask), np.float32(255.0), out=x[0], dtype=np.float32)
+    if not image_goal:
+        return x, (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)
     # The goal stays put for many steps: drawing its plane once per goal saves ~8 % of a control step.
     x[1] = _cached_goal_plane(tuple(float(v) for v in box), size)
     return x, None
