@@ -30,7 +30,8 @@ def _speed_range(target_speed_mps) -> tuple[float, float]:
     if target_speed_mps is None:
         return DEFAULT_TARGET_SPEED_MPS
     pair = (target_speed_mps, target_speed_mps) if np.isscalar(target_speed_mps) else tuple(target_speed_mps)
-    if not (len(pair) == 2 and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in pair) and 0.0 <= pair[0] <= pair[1] <= 5.0):
+    numbers_ok = len(pair) == 2 and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in pair)
+    if not (numbers_ok and 0.0 <= pair[0] <= pair[1] <= 5.0):
         raise ValueError("target_speed_mps must be a speed in [0, 5] m/s, a (low, high) range within it, or None, "
                          f"got {target_speed_mps!r}")
     return float(pair[0]), float(pair[1])
