@@ -95,3 +95,24 @@ def test_cli_flags_fill_the_configs():
     assert cfg.updates == 7 and cfg.cql.lr == 1e-4 and cfg.agap.lstm_dim == 32 and cfg.cql.learn_alpha is False
     assert cfg.datasets_root == "/tmp/x" and cfg.cql.batch_size == 128 and cfg.cql.seq_len == 20
     assert TrainConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_a_half_precision_file_is_half_the_size_and_acts_like_its_rounded_weights(tmp_path, data):
+    from uc_evt_bench.hievt.agap.compact import main as compact
+
+    algo = CQLSAC(AGAPConfig(), SMALL, seed=3)
+    policy = AGAPPolicy(AGAPConfig(), algo.trunk, algo.actor)
+    policy.save(tmp_path / "full.pt")
+    compact([str(tmp_path / "full.pt"), str(tmp_path / "half.pt")])
+    full, half = (tmp_path / "full.pt").stat().st_size, (tmp_path / "half.pt").stat().st_size
+    assert 0.49 < half / full < 0.51  # 2 bytes a weight instead of 4, the same small header
+    loaded = load_policy(tmp_path / "half.pt")
+    w = loaded.trunk.state_dict()["aligner.cnn.0.weight"]
+    assert w.dtype == torch.float32  # widened on load: inference runs in float32 as before
+    assert torch.equal(w, policy.trunk.state_dict()["aligner.cnn.0.weight"].half().float())
+    masks = np.repeat(data.grey[:12, :, :, None], 3, axis=-1)
+    for p in (policy, loaded):
+        p.reset()
+    diffs = [np.abs(policy.act(masks[k], data.goal_box[k]) - loaded.act(masks[k], data.goal_box[k])).max()
+             for k in range(12)]
+    assert 0 < max(diffs) < 1e-2  # a different policy, but only by the rounding of its weights

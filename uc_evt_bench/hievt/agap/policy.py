@@ -42,14 +42,21 @@ class AGAPPolicy:
         mean = self.actor.net(h[0, 0])[: self.cfg.action_dim]
         return torch.tanh(mean).numpy().astype(np.float32)
 
-    def to_dict(self) -> dict:
+    def to_dict(self, storage_dtype: torch.dtype = torch.float32) -> dict:
+        """The policy file's contents; ``storage_dtype=torch.float16`` halves the file (see ``save``)."""
         from dataclasses import asdict
 
-        return {"format": POLICY_FORMAT, "config": asdict(self.cfg), "trunk": self.trunk.state_dict(),
-                "actor": self.actor.state_dict()}
+        def stored(state: dict) -> dict:
+            return {k: v.to(storage_dtype) if v.is_floating_point() else v for k, v in state.items()}
 
-    def save(self, path: str | Path) -> None:
-        torch.save(self.to_dict(), path)
+        return {"format": POLICY_FORMAT, "config": asdict(self.cfg), "trunk": stored(self.trunk.state_dict()),
+                "actor": stored(self.actor.state_dict())}
+
+    def save(self, path: str | Path, storage_dtype: torch.dtype = torch.float32) -> None:
+        """Write the policy file. With ``torch.float16`` the weights are rounded once and stored at half the size;
+        loading widens them back to float32, so the rounded policy acts the same on every load. It is a
+        slightly different policy from the float32 one: evaluate the file you ship."""
+        torch.save(self.to_dict(storage_dtype), path)
 
     @classmethod
     def from_dict(cls, d: dict) -> "AGAPPolicy":
@@ -57,7 +64,7 @@ class AGAPPolicy:
             raise ValueError(f"not an AGAP policy file (format {d.get('format')!r}, expected {POLICY_FORMAT!r})")
         cfg = AGAPConfig(**d["config"])
         trunk, actor = RecurrentTrunk(cfg), TanhGaussianActor(cfg)
-        trunk.load_state_dict(d["trunk"])
+        trunk.load_state_dict(d["trunk"])  # copies into the float32 parameters, widening float16 files
         actor.load_state_dict(d["actor"])
         return cls(cfg, trunk.eval(), actor.eval())
 
@@ -66,3 +73,4 @@ def load_policy(path: str | Path) -> AGAPPolicy:
     """A policy file written by ``AGAPPolicy.save`` (or a training checkpoint's ``policy`` entry), weights only."""
     d = torch.load(path, map_location="cpu", weights_only=True)
     return AGAPPolicy.from_dict(d.get("policy", d))
+
