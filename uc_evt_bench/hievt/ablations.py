@@ -5,10 +5,10 @@
 - ``hievt-no-reward-regression``: no auxiliary reward head loss (``--aux-weight 0``);
 - ``hievt-polar-reward``: trained on the env's rho/theta reward instead of the IoU reward (``--reward polar``).
 
-Seed, batch size, learning rate and aligner are those of the shipped ``hievt``; each was trained for 2,000
-updates on session 2's dataset ``noisy-pid-v0`` (target at 0.5–1.0 m/s), so compare them with ``hievt`` at
-update 2,000 of session 2's run on that dataset (README, "Table 3"), not with the shipped weights (8,000
-updates on the 0.5–2.0 m/s dataset).
+Seed, batch size, learning rate, dataset (``noisy-pid-speeds-v0``, the target at 0.5–2.0 m/s) and aligner
+are those of the shipped ``hievt``; each was trained for 2,000 updates and stored as float16
+(``uc_evt_bench.hievt.agap.compact``), so compare them with ``hievt`` at update 2,000 of the shipped run,
+stored the same way (README, "Table 3"), not with the shipped weights (8,000 updates).
 """
 
 from __future__ import annotations
