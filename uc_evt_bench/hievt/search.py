@@ -1,10 +1,11 @@
 """A search reflex for a target that left the view through a side of the image.
 
 AGAP sees only the mask, so once the target has gone out of the side of the view it has nothing to steer by
-but its LSTM's memory. Measured on held-out seeds, the shipped policy then turns at about 0.6 of full rate
-and keeps driving forward, and at 2.0 m/s it loses the target in most episodes. The reflex does what the
-privileged teacher does there: stop and turn at full rate towards the side where the target left, until it
-is back in the mask. A target hidden mid-image (behind an obstacle or a person) is left to AGAP.
+but its LSTM's memory. Measured on held-out seeds at 2.0 m/s, the shipped policy then turns at 0.6–0.9 of
+full rate and keeps driving forward, where the privileged teacher turns at full rate; it loses the target in
+most such episodes. The reflex stops and turns at full rate towards the side where the target left, until
+it is back in the mask (turning while the policy drives on gained nothing). A target hidden mid-image
+(behind an obstacle or a person) is left to AGAP. docs/agap.md has the measurements.
 """
 
 from __future__ import annotations

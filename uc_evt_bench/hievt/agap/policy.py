@@ -73,4 +73,3 @@ def load_policy(path: str | Path) -> AGAPPolicy:
     """A policy file written by ``AGAPPolicy.save`` (or a training checkpoint's ``policy`` entry), weights only."""
     d = torch.load(path, map_location="cpu", weights_only=True)
     return AGAPPolicy.from_dict(d.get("policy", d))
-
