@@ -107,10 +107,11 @@ def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator
 
 
 def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, update: int, wall_s: float) -> None:
+    weights = policy.to_dict()
     ck = {"format": CHECKPOINT_FORMAT, "config": cfg.to_dict(), "update": update, "wall_s": wall_s,
           "algo": algo.state_dict(), "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
-          "policy": policy.to_dict()}
-    for name, obj in (("checkpoint.pt", ck), ("policy.pt", policy.to_dict())):
+          "policy": weights}
+    for name, obj in (("checkpoint.pt", ck), ("policy.pt", weights)):
         _write_atomically(run, name, obj)
 
 
