@@ -32,9 +32,10 @@ import numpy as np
 import uc_evt_bench
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S
 from uc_evt_bench.oracle import StatePIDOracle
-from uc_evt_bench.world.navigation import PathPlanner
+from uc_evt_bench.task import reward as rules
+from uc_evt_bench.world.navigation import OccupancyGrid, PathPlanner, rasterise_box
 from uc_evt_bench.world.terrain import elevation_levels
-from uc_evt_bench.world.tracker import TRACKER_RADIUS_M
+from uc_evt_bench.world.tracker import PERSON_RADIUS_M, TRACKER_RADIUS_M
 
 FIRST_SEED = 1000
 
@@ -43,17 +44,24 @@ class PlannedOracle:
     """The state-PID oracle, but around obstacles: a check that the tracker can go wherever the target goes.
 
     Privileged (reads the world). While a straight walk joins tracker and target and the target is visible, it
-    is the paper's state PID, except that it turns at full rate once the target is more than 30° off-centre
-    (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave the 90° view). Otherwise
-    it drives along a path planned over the tracker's free cells to where the target is: full speed when the
-    next waypoint is within 20° of its heading, slower as the heading error grows, turning at full rate
-    towards the waypoint. It does not respect rho* while it chases: it measures feasibility, not the task.
+    is the paper's state PID with its distance goal capped at 250 cm, and it turns at full rate once the target
+    is more than 30° off-centre (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave
+    the 90° view). Otherwise it drives along a path planned over the tracker's free cells to where the target is,
+    round the cars and the people near by where they stand now (unless that is a long detour): full speed when
+    the next waypoint is within 20° of its heading, slower as the heading error grows, turning at full rate
+    towards the waypoint. It does not respect rho* beyond 250 cm, nor while it chases: it measures feasibility
+    (can a tracker keep the target for 500 steps?), not the task.
     """
 
     privileged = True
     VIEW_KEEP_DEG = 30.0  # beyond this bearing the oracle turns at full rate to keep the target in view
     REPLAN_STEPS = 3  # Dijkstra over the whole grid every 3rd step (0.3 s) is enough at walking speed
     WAYPOINT_REACHED_M = 0.4
+    FOLLOW_WITHIN_CM = 250.0  # the PID's distance goal is capped here: 6 m behind, a corner is out of reach in 5 s
+    CLOSE_CM = 150.0  # nearer than this the oracle does not drive towards a target in front
+    PEOPLE_NEAR_M = 3.0  # other people this near are obstacles to plan round ...
+    DETOUR_M = 4.0  # ... unless the way round them is this much longer than the way through
+    STALL_STEPS, STRICT_STEPS = 3, 20  # 0.3 s pushing without moving; then 2 s of waypoints reached exactly
 
     def __init__(self, env):
         self.env, self.pid = env, StatePIDOracle()
@@ -64,18 +72,39 @@ class PlannedOracle:
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
         self.path, self.replan = [], 0
+        self.last_xy, self.last_linear, self.stalled, self.strict = None, 0.0, 0, 0
 
     def act(self, observation, info) -> np.ndarray:
+        if self.FOLLOW_WITHIN_CM is not None:
+            info = {**info, "goal_rho": min(info["goal_rho"], self.FOLLOW_WITHIN_CM)}
         action = self.pid.act(observation, info)
         t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
-        if info["target_visible"] and self.planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
+        # A waypoint near by counts as reached, so the tracker starts its turn early and slides round the corner. But
+        # next to a wall the line to the next one may run into the wall: once a forward command has not moved the
+        # tracker for STALL_STEPS, it re-plans and for STRICT_STEPS goes all the way to a waypoint that the next is
+        # not in line of sight of.
+        if self.stalled >= self.STALL_STEPS:
+            self.stalled, self.strict, self.path = 0, self.STRICT_STEPS, []
+        self.strict = max(0, self.strict - 1)
+        planner = self._planner_now()
+        if info["target_visible"] and planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
+            self.last_xy = None  # the stall watch covers path steps only
             if abs(info["theta"]) > self.VIEW_KEEP_DEG:
                 action[1] = np.sign(info["theta"])
             return action
         if self.replan <= 0 or not self.path:
-            self.path, self.replan = self.planner.plan((t.x, t.y), (g.x, g.y)) or [], self.REPLAN_STEPS
+            # Round the cars and people where they stand now, unless that fails (the target on the road, in a car's
+            # clearance) or is a long way round (someone in a narrow passage, who will step aside): then over the
+            # static map, as they move on.
+            around, static = planner.plan((t.x, t.y), (g.x, g.y)), self.planner.plan((t.x, t.y), (g.x, g.y))
+            if around and static and _length((t.x, t.y), around) > _length((t.x, t.y), static) + self.DETOUR_M:
+                around = None
+            self.path = around or static or []
+            self.replan = self.REPLAN_STEPS
         self.replan -= 1
-        while len(self.path) > 1 and math.hypot(self.path[0][0] - t.x, self.path[0][1] - t.y) < self.WAYPOINT_REACHED_M:
+        here = grid.cell(t.x, t.y)
+        while (len(self.path) > 1 and math.hypot(self.path[0][0] - t.x, self.path[0][1] - t.y) < self.WAYPOINT_REACHED_M
+               and (not self.strict or planner.line_is_walkable(here, grid.cell(*self.path[1])))):
             self.path.pop(0)
         if not self.path:  # the tracker stands where no path starts (pressed against an obstacle): face the target
             action[1] = np.sign(info["theta"])
@@ -84,10 +113,43 @@ class PlannedOracle:
         right_deg = -math.degrees((math.atan2(wy - t.y, wx - t.x) - t.yaw + math.pi) % (2 * math.pi) - math.pi)
         err = abs(right_deg)
         linear = 1.0 if err < 20 else 0.6 if err < 45 else 0.2 if err < 90 else 0.0
-        if info["rho"] < 150.0:
-            linear = 0.0
+        if info["rho"] < self.CLOSE_CM:
+            if abs(info["theta"]) <= rules.VIEW_HALF_ANGLE_DEG:
+                linear = 0.0  # a step closer could end the episode in a collision (only counted in front)
+            elif planner.line_is_walkable(here, grid.cell(g.x, g.y)):
+                linear, right_deg = 0.0, info["theta"]  # just beside the tracker, out of the view's angle: turn to it
         turn_per_step = ANGULAR_SCALE_DPS * DT_S  # a full-rate command turns this much in one step
+        self._watch_for_stall(linear)
         return np.array([linear, np.clip(right_deg / turn_per_step, -1.0, 1.0)], dtype=np.float32)
+
+    def _watch_for_stall(self, linear: float) -> None:
+        """Count path steps whose forward command (at least half speed) did not move the tracker 2 cm."""
+        t = self.world.tracker
+        if self.last_xy is not None:
+            moved = math.hypot(t.x - self.last_xy[0], t.y - self.last_xy[1]) > 0.02
+            self.stalled = 0 if moved or self.last_linear < 0.5 else self.stalled + 1
+        self.last_xy, self.last_linear = (t.x, t.y), linear
+
+    def _planner_now(self) -> PathPlanner:
+        """The static map's planner, or one that also keeps clear of where the cars and the other people near the
+        tracker stand now."""
+        world, grid = self.world, self.world.scene.grid
+        t = world.tracker
+        now = np.zeros(grid.shape, bool)
+        if world.scene.traffic is not None:
+            now |= world.scene.traffic.footprint(0.0)
+        for person in world.people[1:]:
+            w = person.walker
+            if math.hypot(w.x - t.x, w.y - t.y) < self.PEOPLE_NEAR_M:
+                rasterise_box(grid, (w.x, w.y), (PERSON_RADIUS_M, PERSON_RADIUS_M), 0.0, mark=now)
+        if not now.any():
+            return self.planner
+        grid_now = OccupancyGrid(grid.origin_m, grid.resolution_m, grid.blocked | now, grid.height_m, grid.max_step_m)
+        return PathPlanner(grid_now, TRACKER_RADIUS_M)  # 4 ms on Suburb's 170 x 170 grid
+
+
+def _length(start, path) -> float:
+    return sum(math.dist(a, b) for a, b in zip([start] + path[:-1], path))
 
 
 def layout_stats(env) -> dict:

@@ -18,8 +18,9 @@ _spec.loader.exec_module(scene_table)
 
 @pytest.fixture
 def supermarket():
-    env = gym.make("UCEVT-Supermarket-v0", target_speed_mps=1.0)
+    env = gym.make("UCEVT-Supermarket-v0", target_speed_mps=1.0, distractors=1)
     env.reset(seed=1000)
+    env.unwrapped.world.people[1].walker.x = 1e3  # the shopper is far away unless a test places them
     oracle = scene_table.PlannedOracle(env)
     oracle.reset()
     yield env.unwrapped.world, oracle
@@ -39,6 +40,17 @@ def _blocked_pair(world, oracle):
             if path and len(path) > 1:
                 return pa, pb, path
     raise AssertionError("no blocked pair found")
+
+
+def _open_pair(world, oracle, low_m, high_m):
+    """A free spot mid-map and one ``low_m``..``high_m`` from it in a straight walk."""
+    grid, planner = world.scene.grid, oracle.planner
+    cells = np.argwhere(planner.free)
+    a = grid.centre(*(int(v) for v in cells[len(cells) // 2]))
+    b = next(grid.centre(*(int(v) for v in c)) for c in cells
+             if low_m < math.dist(a, grid.centre(*c)) < high_m
+             and planner.line_is_walkable(grid.cell(*a), tuple(int(v) for v in c)))
+    return a, b
 
 
 def _place(world, tracker_xy, yaw, target_xy):
@@ -68,19 +80,72 @@ def test_round_an_obstacle_it_drives_along_the_planned_path(supermarket):
 
 def test_in_the_open_it_is_the_papers_pid_that_keeps_the_target_in_view(supermarket):
     world, oracle = supermarket
-    grid, planner = world.scene.grid, oracle.planner
-    cells = np.argwhere(planner.free)
-    a = grid.centre(*(int(v) for v in cells[len(cells) // 2]))
-    b = next(grid.centre(*(int(v) for v in c)) for c in cells
-             if 2.0 < math.dist(a, grid.centre(*c)) < 4.0
-             and planner.line_is_walkable(grid.cell(*a), tuple(int(v) for v in c)))
+    a, b = _open_pair(world, oracle, 2.0, 4.0)
     _place(world, a, 0.0, b)
     pid = StatePIDOracle()
     for theta, expected_turn in ((10.0, None), (-40.0, -1.0), (35.0, 1.0)):
-        info = {"rho": 300.0, "theta": theta, "goal_rho": 350.0, "goal_theta": 20.0, "target_visible": True}
+        info = {"rho": 300.0, "theta": theta, "goal_rho": 450.0, "goal_theta": 20.0, "target_visible": True}
         pid.reset()
         oracle.pid.reset()
-        action, reference = oracle.act(None, info), pid.act(None, info)
-        assert action[0] == reference[0]
+        action = oracle.act(None, info)
+        reference = pid.act(None, {**info, "goal_rho": 250.0})  # the oracle follows within 250 cm
+        assert action[0] == reference[0] and action[0] > 0.0  # 300 cm away: closer (the goal of 450 would back off)
         # within 30° of the centre the PID's own turn (towards theta* = 20°); beyond, full rate towards the target
         assert action[1] == (reference[1] if expected_turn is None else expected_turn)
+
+
+def test_a_target_just_beside_it_it_turns_to_without_driving(supermarket):
+    world, oracle = supermarket
+    a, b = _open_pair(world, oracle, 1.1, 1.4)
+    bearing = math.atan2(b[1] - a[1], b[0] - a[0])
+    _place(world, a, bearing + math.radians(60), b)  # the target 60° to the right, out of the 90° view
+    info = {"rho": 100 * math.dist(a, b), "theta": 60.0, "goal_rho": 350.0, "goal_theta": 0.0,
+            "target_visible": False}
+    oracle.path = []
+    action = oracle.act(None, info)
+    assert action[0] == 0.0 and action[1] == 1.0
+
+
+def test_it_plans_round_a_person_in_its_way(supermarket):
+    world, oracle = supermarket
+    grid, planner = world.scene.grid, oracle.planner
+    cells = np.argwhere(planner.free)
+    # Open floor: a 3 m straight walk whose every cell is at least 1 m from any obstacle.
+    roomy = ~grid.inflated(1.0)
+    a, b = next((grid.centre(*(int(v) for v in c)), grid.centre(int(c[0]) + 15, int(c[1]))) for c in cells
+                if roomy[tuple(c)] and roomy[int(c[0]) + 15, int(c[1])]
+                and planner.line_is_walkable(tuple(int(v) for v in c), (int(c[0]) + 15, int(c[1]))))
+    _place(world, a, 0.0, b)  # the target 3 m straight ahead (+x), hidden
+    info = {"rho": 300.0, "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0, "target_visible": False}
+    oracle.path = []
+    assert oracle.act(None, info)[1] == 0.0  # nobody in the way: straight at it
+    shopper = world.people[1].walker
+    shopper.x, shopper.y = a[0] + 1.5, a[1]  # halfway, on the line
+    oracle.path = []
+    action = oracle.act(None, info)
+    first = oracle.path[0]
+    assert abs(first[1] - a[1]) > 0.5  # the first waypoint is off the line, beside the shopper
+    assert abs(action[1]) > 0.0
+
+
+def test_a_target_near_but_round_a_corner_it_drives_to(supermarket):
+    """Within 150 cm it stops only for a target in front (a collision); one round a shelf end it goes to."""
+    world, oracle = supermarket
+    grid, planner = world.scene.grid, oracle.planner
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(planner.free)]
+    rng = np.random.default_rng(1)
+    for k in rng.permutation(len(cells)):
+        a = cells[k]
+        near = [c for c in cells if 1.0 < math.dist(grid.centre(*a), grid.centre(*c)) < 1.4
+                and not planner.line_is_walkable(a, c)]
+        if near:
+            break
+    a, b = grid.centre(*a), grid.centre(*near[0])
+    oracle.path = []
+    _place(world, a, 0.0, b)
+    path = planner.plan(a, b)
+    _place(world, a, math.atan2(path[0][1] - a[1], path[0][0] - a[0]), b)  # facing the first waypoint
+    info = {"rho": 100 * math.dist(a, b), "theta": 90.0, "goal_rho": 250.0, "goal_theta": 0.0,
+            "target_visible": False}
+    action = oracle.act(None, info)
+    assert action[0] == 1.0 and abs(action[1]) < 1e-3

@@ -1,5 +1,7 @@
 """Moving cars: they drive their lane, stop for whoever is in front, and block the tracker."""
 
+import math
+
 import numpy as np
 import pybullet as p
 import pytest
@@ -41,6 +43,17 @@ def test_a_car_waits_for_a_person_in_front_not_beside_or_behind(traffic):
     assert car.x == pytest.approx(-7.6)
 
 
+def test_someone_beside_the_rear_half_does_not_stop_a_car(traffic):
+    """Waiting for the tracker beside it deadlocked Suburb: the tracker cannot drive through the car."""
+    car = traffic.cars[0]
+    car.s = 2.0
+    traffic._place(car)  # at (-8, 0) heading +x, 2 m half length, 0.9 m half width
+    traffic.step(0.1, [], (-9.0, 1.3))  # the tracker 1 m behind the centre, 0.4 m off the side
+    assert car.x == pytest.approx(-7.6)
+    traffic.step(0.1, [(-6.6, 1.3)], (0.0, -15.0))  # a person 1 m ahead of the centre, as far off the side
+    assert car.x == pytest.approx(-7.6)
+
+
 def test_footprint_and_start_away_from_people(traffic):
     car = traffic.cars[0]
     car.s = 10.0
@@ -49,3 +62,18 @@ def test_footprint_and_start_away_from_people(traffic):
     assert mask[traffic.grid.cell(2.2, 1.1)] and not mask[traffic.grid.cell(2.5, 0.0)]
     traffic.start(np.random.default_rng(0), [(0.0, 0.0), (5.0, 5.0)])
     assert min(np.hypot(car.x - 0.0, car.y - 0.0), np.hypot(car.x - 5.0, car.y - 5.0)) > 5.0
+
+
+def test_a_car_that_came_onto_the_tracker_does_not_pin_it(make_env):
+    env = make_env("UCEVT-Suburb-v0", distractors=0, n_switches=0)
+    env.reset(seed=0)
+    world = env.unwrapped.world
+    car, t = world.scene.traffic.cars[0], world.tracker
+    world.target.walker.path, world.target.walker.pause_left_s = [], 1e9
+    # The tracker 1.0 m from the car's centre line: inside its footprint grown by the tracker's 0.3 m radius
+    # (half width 0.9 + 0.3), facing away from the car.
+    side = car.yaw + math.pi / 2
+    t.x, t.y, t.yaw = car.x + 1.0 * math.cos(side), car.y + 1.0 * math.sin(side), side
+    start = (t.x, t.y)
+    env.step(np.array([1.0, 0.0], np.float32))
+    assert math.dist(start, (t.x, t.y)) == pytest.approx(0.1)  # it drove out, a full step

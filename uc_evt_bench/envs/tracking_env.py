@@ -92,6 +92,12 @@ class UCEVTEnv(gym.Env):
     nominal speed is ``target_speed_mps``: a speed in m/s, or a ``(low, high)``
     range it is drawn from per episode ([0.5, 1.0] m/s if None);
     its actual speed varies ×0.8–1.2 in segments of 2–6 s, with pauses.
+    In the nine unseen scenes the target is a user who keeps their follower
+    (scene fields; FlexibleRoom, where the dataset was collected, has
+    neither): people walk only where the tracker fits
+    (``people_clearance_m`` 0.3), and once the target has been out of the
+    tracker's sight for ``target_waits_s`` (1 s) it stands still until it is
+    seen again, unless it stands on a road (a car would wait for it).
 
     ## Episode end
     - terminated, ``end_reason="lost"``: the target has not been visible for
@@ -125,7 +131,10 @@ class UCEVTEnv(gym.Env):
     tracker and people follow the ground; rho stays the horizontal distance.
 
     ## Version history
-    - v0: initial release.
+    - v0: initial release. Before the first tagged release the unseen scenes
+      changed (2026-12-14: the waiting target, people's clearance, cars that
+      ignore someone beside their rear half, and a tracker that drives out of
+      a car that came onto it); every leaderboard entry was re-run.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -186,7 +195,9 @@ class UCEVTEnv(gym.Env):
     def step(self, action):
         linear, angular = self._check_action(action)
         goal = self._current.goal
-        self.world.step(linear * LINEAR_SCALE_MPS, angular * ANGULAR_SCALE_DPS, self.np_random)
+        waits = self.spec_scene.target_waits_s
+        self.world.step(linear * LINEAR_SCALE_MPS, angular * ANGULAR_SCALE_DPS, self.np_random,
+                        target_waits=waits is not None and self.lost_steps * DT_S >= waits)
         self.steps += 1
         switched = self._next_switch < len(self.schedule) and self.schedule[self._next_switch].step == self.steps
         if switched:

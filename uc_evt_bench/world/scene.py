@@ -65,6 +65,9 @@ class SceneSpec:
     wall_segment_m: float = 0.0  # draw perimeter walls in pieces at most this long (0: whole); long thin boxes
     # are the renderer's costliest, their triangles' bounding boxes span the image
     textures: tuple[str, ...] = ()  # grey patterns in envs_assets/textures tinted onto floor and walls; empty: none
+    people_clearance_m: float = 0.25  # people plan over cells where a disc this wide fits (0.3: where the tracker fits)
+    target_waits_s: float | None = None  # once out of the tracker's sight this long, the target stands still until it
+    # is seen again (a user who waits for their follower); None: it walks on
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":

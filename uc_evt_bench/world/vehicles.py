@@ -94,11 +94,22 @@ class Traffic:
             rasterise_box(self.grid, (car.x, car.y), (car.half[0] + pad_m, car.half[1] + pad_m), car.yaw, mark=mask)
         return mask
 
+    def road(self) -> np.ndarray:
+        """Cells where a person would stop a car: within ``STOP_SIDE_M`` of the widest car of each lane."""
+        mask = np.zeros(self.grid.shape, bool)
+        for k, lane in enumerate(self.lanes):
+            widths = [car.half[1] for car in self.cars if car.lane == k]
+            if widths:
+                mask |= lane.corridor(self.grid, max(widths) + STOP_SIDE_M)
+        return mask
+
     def _clear(self, car: Car, others: np.ndarray, move: float) -> bool:
-        """No person, tracker or other car in the zone from the car's rear to ``STOP_AHEAD_M`` past its bumper."""
+        """No person, tracker or other car in the zone from the car's centre to ``STOP_AHEAD_M`` past its bumper."""
         c, s = math.cos(car.yaw), math.sin(car.yaw)
         cars_xy = np.array([[o.x, o.y] for o in self.cars if o is not car]).reshape(-1, 2)
-        zones = ((others, -car.half[0], car.half[0] + STOP_AHEAD_M + move, car.half[1] + STOP_SIDE_M),
+        # Only what is ahead of the car's front half stops it: someone beside it is not in its way, and waiting
+        # for them could deadlock (the tracker cannot drive into the car that waits for it).
+        zones = ((others, 0.0, car.half[0] + STOP_AHEAD_M + move, car.half[1] + STOP_SIDE_M),
                  (cars_xy, 0.0, 3 * car.half[0] + 2.0 + move, car.half[1] + 1.0))  # the car ahead: keep 2 m
         for pts, back, front, side in zones:
             dx, dy = pts[:, 0] - car.x, pts[:, 1] - car.y

@@ -41,9 +41,13 @@ class Walker:
     factor: float = 1.0
     factor_left_s: float = 0.0
     waited_s: float = 0.0
+    holding: bool = False  # standing still for someone else's reason (the target waiting for its follower)
 
     def step(self, dt: float, planner: PathPlanner, rng: np.random.Generator, tracker_xy=None) -> None:
         """Advance one control period; ``tracker_xy`` is the robot people keep their distance from."""
+        if self.holding:  # the walk's clocks (speed segment, pause) stop too: it resumes where it was
+            self.speed_mps = 0.0
+            return
         if self.factor_left_s <= 0.0:
             self.factor = float(rng.uniform(*self.style.speed_factor))
             self.factor_left_s = float(rng.uniform(*self.style.speed_segment_s))

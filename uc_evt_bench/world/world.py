@@ -19,7 +19,7 @@ from uc_evt_bench.world.humanoid import HumanoidVariant, humanoid_shapes, load_v
     stride_length_m
 from uc_evt_bench.world.navigation import PathPlanner
 from uc_evt_bench.world.scene import BuiltScene, SceneSpec, build_scene
-from uc_evt_bench.world.tracker import PERSON_RADIUS_M, TRACKER_RADIUS_M, Tracker
+from uc_evt_bench.world.tracker import TRACKER_RADIUS_M, Tracker
 from uc_evt_bench.world.walker import Walker
 
 START_RHO_CM = (250.0, 450.0)  # the target starts inside the tracker's view, at this distance ...
@@ -68,7 +68,7 @@ class World:
         p.resetSimulation(physicsClientId=self.client)  # frees last episode's bodies and shapes
         self.scene = build_scene(self.client, self.spec, layout_rng)
         grid = self.scene.grid
-        self.planner = PathPlanner(grid, PERSON_RADIUS_M)
+        self.planner = PathPlanner(grid, self.spec.people_clearance_m)
         self.tracker_blocked = grid.inflated(TRACKER_RADIUS_M) | ~self.planner.free
 
         order = rng.permutation(len(self.variants))
@@ -92,19 +92,30 @@ class World:
         body_category[self.people[0].body] = categories.TARGET
         self.painter = MaskPainter(body_category, self.people[0].body)
         self._pose_people()
+        self.road = None
         if self.scene.traffic is not None:  # cars start away from everyone
             everyone = [(q.walker.x, q.walker.y) for q in self.people] + [(self.tracker.x, self.tracker.y)]
             self.scene.traffic.start(rng, everyone)
+            self.road = self.scene.traffic.road()
 
     @property
     def target(self) -> Person:
         return self.people[0]
 
-    def step(self, linear_mps: float, right_turn_dps: float, rng: np.random.Generator) -> None:
-        """Move the tracker by the command, then every person by one period of their walk."""
+    def step(self, linear_mps: float, right_turn_dps: float, rng: np.random.Generator,
+             target_waits: bool = False) -> None:
+        """Move the tracker by the command, then every person by one period of their walk (the target stands still
+        while ``target_waits``, except on a road: a car would wait for it, and the tracker behind the car)."""
+        w = self.target.walker
+        w.holding = target_waits and (self.road is None or not self.road[self.scene.grid.cell(w.x, w.y)])
         xy = [(q.walker.x, q.walker.y) for q in self.people]
         traffic = self.scene.traffic
-        blocked = self.tracker_blocked if traffic is None else self.tracker_blocked | traffic.footprint(TRACKER_RADIUS_M)
+        blocked = self.tracker_blocked
+        if traffic is not None:
+            cars = traffic.footprint(TRACKER_RADIUS_M)
+            # A car that came onto the tracker (turning a corner of its lane) must not pin it: it drives out.
+            if not cars[self.scene.grid.cell(self.tracker.x, self.tracker.y)]:
+                blocked = blocked | cars
         self.tracker.drive(linear_mps, right_turn_dps, self.dt, self.scene.grid, blocked, xy)
         tracker_xy = (self.tracker.x, self.tracker.y)
         for person in self.people:
