@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 import uc_evt_bench
-from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S
+from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
 from uc_evt_bench.oracle import StatePIDOracle
 from uc_evt_bench.task import reward as rules
 from uc_evt_bench.world.navigation import OccupancyGrid, PathPlanner, rasterise_box
@@ -58,7 +58,8 @@ class PlannedOracle:
     REPLAN_STEPS = 3  # Dijkstra over the whole grid every 3rd step (0.3 s) is enough at walking speed
     WAYPOINT_REACHED_M = 0.4
     FOLLOW_WITHIN_CM = 250.0  # the PID's distance goal is capped here: 6 m behind, a corner is out of reach in 5 s
-    CLOSE_CM = 150.0  # nearer than this the oracle does not drive towards a target in front
+    CLOSE_CM = 150.0  # nearer than this the oracle does not drive towards a target in front ...
+    NEAREST_M = 1.1  # ... and it never steps this near a target, whatever its bearing
     PEOPLE_NEAR_M = 3.0  # other people this near are obstacles to plan round ...
     DETOUR_M = 4.0  # ... unless the way round them is this much longer than the way through
     STALL_STEPS, STRICT_STEPS = 3, 20  # 0.3 s pushing without moving; then 2 s of waypoints reached exactly
@@ -118,6 +119,9 @@ class PlannedOracle:
                 linear = 0.0  # a step closer could end the episode in a collision (only counted in front)
             elif planner.line_is_walkable(here, grid.cell(g.x, g.y)):
                 linear, right_deg = 0.0, info["theta"]  # just beside the tracker, out of the view's angle: turn to it
+        step_m = linear * LINEAR_SCALE_MPS * DT_S
+        if math.dist((t.x + step_m * math.cos(t.yaw), t.y + step_m * math.sin(t.yaw)), (g.x, g.y)) < self.NEAREST_M:
+            linear = 0.0  # nor any step that ends this near it: the target may turn into view (a collision)
         turn_per_step = ANGULAR_SCALE_DPS * DT_S  # a full-rate command turns this much in one step
         self._watch_for_stall(linear)
         return np.array([linear, np.clip(right_deg / turn_per_step, -1.0, 1.0)], dtype=np.float32)
