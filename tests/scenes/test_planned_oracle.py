@@ -136,7 +136,7 @@ def test_a_target_near_but_round_a_corner_it_drives_to(supermarket):
     rng = np.random.default_rng(1)
     for k in rng.permutation(len(cells)):
         a = cells[k]
-        near = [c for c in cells if 1.0 < math.dist(grid.centre(*a), grid.centre(*c)) < 1.4
+        near = [c for c in cells if 1.25 < math.dist(grid.centre(*a), grid.centre(*c)) < 1.45
                 and not planner.line_is_walkable(a, c)]
         if near:
             break
