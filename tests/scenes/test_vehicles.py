@@ -64,6 +64,26 @@ def test_footprint_and_start_away_from_people(traffic):
     assert min(np.hypot(car.x - 0.0, car.y - 0.0), np.hypot(car.x - 5.0, car.y - 5.0)) > 5.0
 
 
+def test_the_road_is_where_a_person_would_stop_a_car(traffic):
+    road, grid = traffic.road(), traffic.grid
+    # The lane's first leg runs along y = 0; the car is 0.9 m half wide, and stops for someone 0.6 m beside it.
+    assert road[grid.cell(0.0, 1.3)] and road[grid.cell(0.0, -1.3)]
+    assert not road[grid.cell(0.0, 1.7)] and not road[grid.cell(0.0, 2.5)]  # 2.5 m from both long legs
+
+
+def test_a_waiting_target_does_not_wait_on_the_road(make_env):
+    env = make_env("UCEVT-Suburb-v0", distractors=0, n_switches=0)
+    env.reset(seed=0)
+    world = env.unwrapped.world
+    w = world.target.walker
+    on_road = np.argwhere(world.road & world.planner.free)[0]
+    off_road = np.argwhere(~world.road & world.planner.free)[0]
+    for cell, holds in ((off_road, True), (on_road, False)):
+        w.x, w.y = world.scene.grid.centre(*(int(v) for v in cell))
+        world.step(0.0, 0.0, np.random.default_rng(0), target_waits=True)
+        assert w.holding is holds
+
+
 def test_a_car_that_came_onto_the_tracker_does_not_pin_it(make_env):
     env = make_env("UCEVT-Suburb-v0", distractors=0, n_switches=0)
     env.reset(seed=0)
