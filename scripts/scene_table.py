@@ -60,7 +60,7 @@ class PlannedOracle:
     FOLLOW_WITHIN_CM = 250.0  # the PID's distance goal is capped here: 6 m behind, a corner is out of reach in 5 s
     CLOSE_CM = 150.0  # nearer than this the oracle does not drive towards a target in front ...
     NEAREST_M = 1.1  # ... and it never steps this near a target, whatever its bearing
-    PEOPLE_NEAR_M = 3.0  # other people this near are obstacles to plan round ...
+    PEOPLE_NEAR_M = 3.0  # other people this near, standing on its way, are obstacles to plan round ...
     DETOUR_M = 4.0  # ... unless the way round them is this much longer than the way through
     STALL_STEPS, STRICT_STEPS = 3, 20  # 0.3 s pushing without moving; then 2 s of waypoints reached exactly
 
@@ -87,17 +87,19 @@ class PlannedOracle:
         if self.stalled >= self.STALL_STEPS:
             self.stalled, self.strict, self.path = 0, self.STRICT_STEPS, []
         self.strict = max(0, self.strict - 1)
-        planner = self._planner_now()
+        start, goal = (t.x, t.y), (g.x, g.y)
+        planner = self._planner_now(self._people_in_the_way(start, [goal]))
         if info["target_visible"] and planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
             self.last_xy = None  # the stall watch covers path steps only
             if abs(info["theta"]) > self.VIEW_KEEP_DEG:
                 action[1] = np.sign(info["theta"])
             return action
         if self.replan <= 0 or not self.path:
-            # Round the cars and people where they stand now, unless that fails (the target on the road, in a car's
-            # clearance) or is a long way round (someone in a narrow passage, who will step aside): then over the
-            # static map, as they move on.
-            around, static = planner.plan((t.x, t.y), (g.x, g.y)), self.planner.plan((t.x, t.y), (g.x, g.y))
+            # Round the cars and the people standing on the static path, where they stand now, unless that fails
+            # (the target on the road, in a car's clearance) or is a long way round (someone in a narrow passage,
+            # who will step aside): then over the static map, as they move on.
+            static = self.planner.plan(start, goal)
+            around = self._planner_now(self._people_in_the_way(start, static or [goal])).plan(start, goal)
             if around and static and _length((t.x, t.y), around) > _length((t.x, t.y), static) + self.DETOUR_M:
                 around = None
             self.path = around or static or []
@@ -134,22 +136,33 @@ class PlannedOracle:
             self.stalled = 0 if moved or self.last_linear < 0.5 else self.stalled + 1
         self.last_xy, self.last_linear = (t.x, t.y), linear
 
-    def _planner_now(self) -> PathPlanner:
-        """The static map's planner, or one that also keeps clear of where the cars and the other people near the
-        tracker stand now."""
-        world, grid = self.world, self.world.scene.grid
-        t = world.tracker
+    def _people_in_the_way(self, start, path) -> list[tuple[float, float]]:
+        """Other people within PEOPLE_NEAR_M of the tracker who stand on ``path`` (walked from ``start``)."""
+        reach = TRACKER_RADIUS_M + PERSON_RADIUS_M
+        legs = list(zip([start] + list(path[:-1]), path))
+        near = [(q.walker.x, q.walker.y) for q in self.world.people[1:]
+                if math.dist((q.walker.x, q.walker.y), start) < self.PEOPLE_NEAR_M]
+        return [xy for xy in near if any(_segment_distance(xy, a, b) < reach for a, b in legs)]
+
+    def _planner_now(self, people) -> PathPlanner:
+        """The static map's planner, or one that also keeps clear of where the cars and ``people`` stand now."""
+        grid, traffic = self.world.scene.grid, self.world.scene.traffic
         now = np.zeros(grid.shape, bool)
-        if world.scene.traffic is not None:
-            now |= world.scene.traffic.footprint(0.0)
-        for person in world.people[1:]:
-            w = person.walker
-            if math.hypot(w.x - t.x, w.y - t.y) < self.PEOPLE_NEAR_M:
-                rasterise_box(grid, (w.x, w.y), (PERSON_RADIUS_M, PERSON_RADIUS_M), 0.0, mark=now)
+        if traffic is not None:
+            now |= traffic.footprint(0.0)
+        for xy in people:
+            rasterise_box(grid, xy, (PERSON_RADIUS_M, PERSON_RADIUS_M), 0.0, mark=now)
         if not now.any():
             return self.planner
         grid_now = OccupancyGrid(grid.origin_m, grid.resolution_m, grid.blocked | now, grid.height_m, grid.max_step_m)
         return PathPlanner(grid_now, TRACKER_RADIUS_M)  # 4 ms on Suburb's 170 x 170 grid
+
+
+def _segment_distance(p, a, b) -> float:
+    """Distance from point ``p`` to the segment ``a``-``b``."""
+    ax, ay = b[0] - a[0], b[1] - a[1]
+    k = max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / (ax * ax + ay * ay or 1.0)))
+    return math.dist(p, (a[0] + k * ax, a[1] + k * ay))
 
 
 def _length(start, path) -> float:

@@ -120,6 +120,9 @@ def test_it_plans_round_a_person_in_its_way(supermarket):
     oracle.path = []
     assert oracle.act(None, info)[1] == 0.0  # nobody in the way: straight at it
     shopper = world.people[1].walker
+    shopper.x, shopper.y = a[0] + 1.5, a[1] + 0.8  # halfway, 0.8 m beside the line: not in the way
+    oracle.path = []
+    assert oracle.act(None, info)[1] == 0.0 and oracle.path == [b]
     shopper.x, shopper.y = a[0] + 1.5, a[1]  # halfway, on the line
     oracle.path = []
     action = oracle.act(None, info)
