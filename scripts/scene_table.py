@@ -47,7 +47,7 @@ class PlannedOracle:
     is the paper's state PID with its distance goal capped at 250 cm, and it turns at full rate once the target
     is more than 30° off-centre (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave
     the 90° view). Otherwise it drives along a path planned over the tracker's free cells to where the target is,
-    round the cars and the people near by where they stand now (unless that is a long detour): full speed when
+    round the cars and the people on its way where they stand now (unless that is a long detour): full speed when
     the next waypoint is within 20° of its heading, slower as the heading error grows, turning at full rate
     towards the waypoint. It does not respect rho* beyond 250 cm, nor while it chases: it measures feasibility
     (can a tracker keep the target for 500 steps?), not the task.
