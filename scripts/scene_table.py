@@ -100,7 +100,7 @@ class PlannedOracle:
             # who will step aside): then over the static map, as they move on.
             static = self.planner.plan(start, goal)
             around = self._planner_now(self._people_in_the_way(start, static or [goal])).plan(start, goal)
-            if around and static and _length((t.x, t.y), around) > _length((t.x, t.y), static) + self.DETOUR_M:
+            if around and static and _length(start, around) > _length(start, static) + self.DETOUR_M:
                 around = None
             self.path = around or static or []
             self.replan = self.REPLAN_STEPS
