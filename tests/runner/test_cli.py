@@ -61,20 +61,22 @@ def test_same_seed_gives_the_same_file_on_pool_and_serial(tmp_path):
     assert a["timing"]["sessions"][0]["executor"] == "process"
 
 
-# Long enough episodes that a run is still going well after its first save, on an idle machine too (30-step
-# episodes finished all eight before the signal arrived; 200-step ones, with a 0.3 s wait, once did on a loaded
-# one: seven 300-step episodes left on two workers take about 2 s, against a 0.1 s wait).
-LONGER = '{"max_steps": 300}'
+# Long enough episodes that a run is still going 0.3 s after its first save, on an idle machine too
+# (30-step episodes finished all eight before the signal arrived).
+LONGER = '{"max_steps": 200}'
 
 
 def _run_until_interrupted(out, tmp_path, sig, workers):
     args = [sys.executable, "-m", "uc_evt_bench.run", "--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8",
             "--workers", workers, "--scenes", "FlexibleRoom", "--env-kwargs", LONGER, "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(args, cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    # SIGINT as at a terminal, even when these tests run in a background job, which inherits SIGINT ignored (the
+    # run would then finish and exit 0).
+    proc = subprocess.Popen(args, cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not out.exists() and time.monotonic() < deadline:  # the first episode is saved at once
         time.sleep(0.01)
-    time.sleep(0.1)
+    time.sleep(0.3)
     proc.send_signal(sig)
     proc.communicate(timeout=30)  # an interrupted pool stops its running episodes rather than wait for them
     return proc.returncode
