@@ -88,7 +88,8 @@ class PlannedOracle:
             self.stalled, self.strict, self.path = 0, self.STRICT_STEPS, []
         self.strict = max(0, self.strict - 1)
         start, goal = (t.x, t.y), (g.x, g.y)
-        planner = self._planner_now(self._people_in_the_way(start, [goal]))
+        in_line = self._people_in_the_way(start, [goal])
+        planner = self._planner_now(in_line)
         if info["target_visible"] and planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
             self.last_xy = None  # the stall watch covers path steps only
             if abs(info["theta"]) > self.VIEW_KEEP_DEG:
@@ -99,7 +100,9 @@ class PlannedOracle:
             # (the target on the road, in a car's clearance) or is a long way round (someone in a narrow passage,
             # who will step aside): then over the static map, as they move on.
             static = self.planner.plan(start, goal)
-            around = self._planner_now(self._people_in_the_way(start, static or [goal])).plan(start, goal)
+            on_path = self._people_in_the_way(start, static or [goal])
+            # The same people as on the line (often none, in Suburb just the cars): the same grid, no second build.
+            around = (planner if on_path == in_line else self._planner_now(on_path)).plan(start, goal)
             if around and static and _length(start, around) > _length(start, static) + self.DETOUR_M:
                 around = None
             self.path = around or static or []

@@ -107,8 +107,8 @@ class Traffic:
         """No person, tracker or other car in the zone from the car's centre to ``STOP_AHEAD_M`` past its bumper."""
         c, s = math.cos(car.yaw), math.sin(car.yaw)
         cars_xy = np.array([[o.x, o.y] for o in self.cars if o is not car]).reshape(-1, 2)
-        # Only what is ahead of the car's front half stops it: someone beside it is not in its way, and waiting
-        # for them could deadlock (the tracker cannot drive into the car that waits for it).
+        # Only what is ahead of the car's centre stops it: someone beside its rear half is not in its way, and
+        # waiting for them could deadlock (the tracker cannot drive into the car that waits for it).
         zones = ((others, 0.0, car.half[0] + STOP_AHEAD_M + move, car.half[1] + STOP_SIDE_M),
                  (cars_xy, 0.0, 3 * car.half[0] + 2.0 + move, car.half[1] + 1.0))  # the car ahead: keep 2 m
         for pts, back, front, side in zones:
