@@ -59,10 +59,11 @@ class PlannedOracle:
     WAYPOINT_REACHED_M = 0.4
     FOLLOW_WITHIN_CM = 250.0  # the PID's distance goal is capped here: 6 m behind, a corner is out of reach in 5 s
     CLOSE_CM = 150.0  # nearer than this the oracle does not drive towards a target in front ...
-    NEAREST_M = 1.1  # ... and it never steps this near a target, whatever its bearing
+    NEAREST_M = 1.02  # ... and it never steps this near a target, whatever its bearing (a collision is < 1 m)
     PEOPLE_NEAR_M = 3.0  # other people this near, standing on its way, are obstacles to plan round ...
     DETOUR_M = 4.0  # ... unless the way round them is this much longer than the way through
     STALL_STEPS, STRICT_STEPS = 3, 20  # 0.3 s pushing without moving; then 2 s of waypoints reached exactly
+    BACKUP_STEPS = 5  # stalled again in those 2 s: 0.5 s (0.5 m) backwards
 
     def __init__(self, env):
         self.env, self.pid = env, StatePIDOracle()
@@ -73,7 +74,7 @@ class PlannedOracle:
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
         self.path, self.replan = [], 0
-        self.last_xy, self.last_linear, self.stalled, self.strict = None, 0.0, 0, 0
+        self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
 
     def act(self, observation, info) -> np.ndarray:
         if self.FOLLOW_WITHIN_CM is not None:
@@ -85,8 +86,15 @@ class PlannedOracle:
         # tracker for STALL_STEPS, it re-plans and for STRICT_STEPS goes all the way to a waypoint that the next is
         # not in line of sight of.
         if self.stalled >= self.STALL_STEPS:
+            # Stuck again within STRICT_STEPS of a re-plan (against a car that waits for the tracker beside its
+            # front, or a person in a lane): back out first.
+            self.backing = self.BACKUP_STEPS if self.strict else 0
             self.stalled, self.strict, self.path = 0, self.STRICT_STEPS, []
         self.strict = max(0, self.strict - 1)
+        if self.backing:
+            self.backing -= 1
+            self.last_xy = None
+            return np.array([-1.0, 0.0], dtype=np.float32)
         start, goal = (t.x, t.y), (g.x, g.y)
         in_line = self._people_in_the_way(start, [goal])
         planner = self._planner_now(in_line)
@@ -120,13 +128,15 @@ class PlannedOracle:
         err = abs(right_deg)
         linear = 1.0 if err < 20 else 0.6 if err < 45 else 0.2 if err < 90 else 0.0
         if info["rho"] < self.CLOSE_CM:
-            if abs(info["theta"]) <= rules.VIEW_HALF_ANGLE_DEG:
+            if abs(info["theta"]) <= rules.VIEW_HALF_ANGLE_DEG and info["target_visible"]:
                 linear = 0.0  # a step closer could end the episode in a collision (only counted in front)
             elif planner.line_is_walkable(here, grid.cell(g.x, g.y)):
                 linear, right_deg = 0.0, info["theta"]  # just beside the tracker, out of the view's angle: turn to it
         step_m = linear * LINEAR_SCALE_MPS * DT_S
         if math.dist((t.x + step_m * math.cos(t.yaw), t.y + step_m * math.sin(t.yaw)), (g.x, g.y)) < self.NEAREST_M:
-            linear = 0.0  # nor any step that ends this near it: the target may turn into view (a collision)
+            # Nor any step that ends this near it (the target may turn into view: a collision); it turns to the target
+            # instead, as standing still facing a waypoint beside the target would wait out the loss limit.
+            linear, right_deg = 0.0, info["theta"]
         turn_per_step = ANGULAR_SCALE_DPS * DT_S  # a full-rate command turns this much in one step
         self._watch_for_stall(linear)
         return np.array([linear, np.clip(right_deg / turn_per_step, -1.0, 1.0)], dtype=np.float32)

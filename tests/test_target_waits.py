@@ -1,4 +1,5 @@
-"""A scene's ``target_waits_s``: once out of the tracker's sight that long, the target stands still until seen."""
+"""A scene's ``target_waits_s`` (once out of the tracker's sight that long, the target stands still until seen) and
+``target_lead_m`` (farther than that from the tracker, it walks no faster than its nominal speed)."""
 
 import dataclasses
 import math
@@ -44,8 +45,37 @@ def test_without_the_field_the_target_walks_on():
 def test_the_training_room_target_walks_on_and_the_unseen_scenes_target_waits():
     """FlexibleRoom keeps the walk its dataset was collected with."""
     room = SceneSpec.load(SCENES_DIR / "flexible_room.json")
-    assert room.target_waits_s is None and room.people_clearance_m == pytest.approx(0.25)
+    assert room.target_waits_s is None and room.target_lead_m is None and room.people_clearance_m == pytest.approx(0.25)
     for path in sorted(SCENES_DIR.glob("*.json")):
         spec = SceneSpec.load(path)
         if spec.split == "unseen":
-            assert (spec.target_waits_s, spec.people_clearance_m) == (1.0, 0.3), spec.name
+            assert (spec.target_waits_s, spec.target_lead_m, spec.people_clearance_m) == (1.0, 2.5, 0.3), spec.name
+
+
+def _target_speeds(target_lead_m, seed, steps=100):
+    """The tracker stands still; per step: the target's distance before it, its segment's factor, its speed."""
+    spec = dataclasses.replace(SceneSpec.load(SCENES_DIR / "flexible_room.json"), target_lead_m=target_lead_m)
+    env = UCEVTEnv(spec, distractors=0, n_switches=0, target_speed_mps=1.0)
+    env.reset(seed=seed)
+    world, out = env.world, []
+    for _ in range(steps):
+        rho_m = world.target_polar()[0] / 100.0
+        _, _, term, _, _ = env.step(STILL)
+        out.append((rho_m, world.target.walker.factor, world.target.walker.speed_mps))
+        if term:
+            break
+    env.close()
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_target_walks_no_faster_than_its_nominal_speed_while_its_follower_lags(seed):
+    """``target_lead_m``: farther than that from the tracker, a fast segment (×1.0–1.2) is walked at ×1.0."""
+    paced = _target_speeds(2.5, seed)
+    walking = [(rho, f, v) for rho, f, v in paced if v > 0.0]  # not pausing, nor waiting for the tracker
+    assert any(rho > 2.5 and f > 1.0 for rho, f, _ in walking)  # the rule is exercised
+    for rho, f, v in walking:
+        assert v == pytest.approx(min(f, 1.0) if rho > 2.5 else f)  # nominal speed 1 m/s
+    # Without the field every walking step is at its segment's own speed, fast ones included.
+    free = [(rho, f, v) for rho, f, v in _target_speeds(None, seed) if v > 0.0]
+    assert any(f > 1.0 for _, f, _ in free) and all(v == pytest.approx(f) for _, f, v in free)

@@ -12,6 +12,12 @@ from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed (pip install 'uc-evt-bench[sb3]')")
 
 
+@pytest.fixture(autouse=True)
+def _sb3_logs_in_tmp_path(tmp_path, monkeypatch):
+    """SB3 makes a log folder per model, by default a new /tmp/SB3-<time> that nobody removes."""
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path / "sb3_logs"))
+
+
 def test_goal_vector_follows_absolute_and_relative_instructions():
     enc = InstructionEncoder("goal")
     # (350 - 400) / 200 = -0.25, -20 / 25 = -0.8; "closer" takes 350 to 200 cm: (200 - 400) / 200 = -1.

@@ -95,9 +95,12 @@ class UCEVTEnv(gym.Env):
     In the nine unseen scenes the target is a user who keeps their follower
     (scene fields; FlexibleRoom, where the dataset was collected, has
     neither): people walk only where the tracker fits
-    (``people_clearance_m`` 0.3), and once the target has been out of the
+    (``people_clearance_m`` 0.3); once the target has been out of the
     tracker's sight for ``target_waits_s`` (1 s) it stands still until it is
-    seen again, unless it stands on a road (a car would wait for it).
+    seen again, unless it stands on a road (a car would wait for it); and
+    while it is more than ``target_lead_m`` (2.5 m) from the tracker it walks
+    no faster than its nominal speed (a fast segment's ×1.2 would leave for
+    good a tracker whose top speed, 1 m/s, is the nominal speed).
 
     ## Episode end
     - terminated, ``end_reason="lost"``: the target has not been visible for
@@ -134,7 +137,9 @@ class UCEVTEnv(gym.Env):
     - v0: initial release. Before the first tagged release the unseen scenes
       changed (2026-12-14: the waiting target, people's clearance, cars that
       ignore someone beside their rear half, and a tracker that drives out of
-      a car that came onto it); every leaderboard entry was re-run.
+      a car that came onto it; 2026-12-14, later: the target that paces a
+      follower more than 2.5 m behind); each time every leaderboard entry's
+      unseen episodes were re-run.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -195,9 +200,10 @@ class UCEVTEnv(gym.Env):
     def step(self, action):
         linear, angular = self._check_action(action)
         goal = self._current.goal
-        waits = self.spec_scene.target_waits_s
+        waits, lead = self.spec_scene.target_waits_s, self.spec_scene.target_lead_m
         self.world.step(linear * LINEAR_SCALE_MPS, angular * ANGULAR_SCALE_DPS, self.np_random,
-                        target_waits=waits is not None and self.lost_steps * DT_S >= waits)
+                        target_waits=waits is not None and self.lost_steps * DT_S >= waits,
+                        target_paces=lead is not None and self.world.target_polar()[0] > 100.0 * lead)
         self.steps += 1
         switched = self._next_switch < len(self.schedule) and self.schedule[self._next_switch].step == self.steps
         if switched:

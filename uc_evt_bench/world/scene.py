@@ -68,6 +68,11 @@ class SceneSpec:
     people_clearance_m: float = 0.25  # people plan over cells where a disc this wide fits (0.3: where the tracker fits)
     target_waits_s: float | None = None  # once out of the tracker's sight this long, the target stands still until it
     # is seen again (a user who waits for their follower); None: it walks on
+    target_lead_m: float | None = None  # while farther than this from the tracker, the target walks no faster than its
+    # nominal speed (its fast segments would leave behind for good a tracker whose top speed that is); None: no limit
+    people_give_way_s: float | None = None  # a person the tracker stands in the way of waits this long, then takes a
+    # way that leads away from it (in a lane too narrow to pass, both would otherwise wait for good); None: they wait
+    # the walk's give_up_s (2 s), then take any way
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":

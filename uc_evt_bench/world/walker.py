@@ -42,6 +42,9 @@ class Walker:
     factor_left_s: float = 0.0
     waited_s: float = 0.0
     holding: bool = False  # standing still for someone else's reason (the target waiting for its follower)
+    factor_cap: float | None = None  # while set, its speed factor is at most this (the target pacing its follower)
+    gives_way_s: float | None = None  # set: having waited this long for the tracker, it takes a way leading away
+    _blocker: tuple | None = None  # where the tracker stood when it last gave way
 
     def step(self, dt: float, planner: PathPlanner, rng: np.random.Generator, tracker_xy=None) -> None:
         """Advance one control period; ``tracker_xy`` is the robot people keep their distance from."""
@@ -61,13 +64,15 @@ class Walker:
             if not self.path:
                 self.speed_mps = 0.0
                 return
-        self.speed_mps = self.nominal_speed_mps * self.factor
+        factor = self.factor if self.factor_cap is None else min(self.factor, self.factor_cap)
+        self.speed_mps = self.nominal_speed_mps * factor
         budget = self.speed_mps * dt
         if tracker_xy is not None and self._would_crowd(tracker_xy, budget):
             self.speed_mps = 0.0
             self.waited_s += dt
-            if self.waited_s >= self.style.give_up_s:
+            if self.waited_s >= (self.style.give_up_s if self.gives_way_s is None else self.gives_way_s):
                 self.path, self.waited_s = [], 0.0
+                self._blocker = None if self.gives_way_s is None else tuple(tracker_xy)
             return
         self.waited_s = 0.0
         moved = 0.0
@@ -106,11 +111,16 @@ class Walker:
         self.yaw += max(-limit, min(limit, err))
 
     def _new_destination(self, planner: PathPlanner, rng: np.random.Generator) -> None:
+        # After giving up on the tracker in its way, a way whose first leg heads away from it: in a lane too narrow
+        # to pass, any other way may lead past the tracker again, and the two would wait for each other for good.
+        blocker, self._blocker, fallback = self._blocker, None, []
         for _ in range(10):
             goal = planner.random_free_point(
                 rng, keep_out=lambda gx, gy: math.hypot(gx - self.x, gy - self.y) < self.style.min_leg_m)
             path = planner.plan((self.x, self.y), goal)
-            if path:
+            if path and (blocker is None or (path[0][0] - self.x) * (self.x - blocker[0])
+                         + (path[0][1] - self.y) * (self.y - blocker[1]) > 0.0):
                 self.path = path
                 return
-        self.path = []
+            fallback = fallback or path or []
+        self.path = fallback

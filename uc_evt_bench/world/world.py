@@ -84,7 +84,7 @@ class World:
                 xy = self.planner.random_free_point(rng, keep_out=self._near_tracker)
                 speed = float(rng.uniform(*distractor_speed_mps))
             walker = Walker(x=xy[0], y=xy[1], yaw=float(rng.uniform(-math.pi, math.pi)), nominal_speed_mps=speed,
-                            stride_m=stride_length_m(variant))
+                            stride_m=stride_length_m(variant), gives_way_s=self.spec.people_give_way_s)
             body = spawn_humanoid(self.client, humanoid_shapes(self.client, variant))
             self.people.append(Person(body, variant, walker))
         body_category = dict(self.scene.body_category)
@@ -103,11 +103,13 @@ class World:
         return self.people[0]
 
     def step(self, linear_mps: float, right_turn_dps: float, rng: np.random.Generator,
-             target_waits: bool = False) -> None:
+             target_waits: bool = False, target_paces: bool = False) -> None:
         """Move the tracker by the command, then every person by one period of their walk (the target stands still
-        while ``target_waits``, except on a road: a car would wait for it, and the tracker behind the car)."""
+        while ``target_waits``, except on a road: a car would wait for it, and the tracker behind the car; while
+        ``target_paces`` it walks no faster than its nominal speed)."""
         w = self.target.walker
         w.holding = target_waits and (self.road is None or not self.road[self.scene.grid.cell(w.x, w.y)])
+        w.factor_cap = 1.0 if target_paces else None
         xy = [(q.walker.x, q.walker.y) for q in self.people]
         traffic = self.scene.traffic
         blocked = self.tracker_blocked
