@@ -10,15 +10,17 @@ speed in m/s scales by the same factor. Nothing here changes the registered envs
 ``--target-waits AFTER`` makes the target of every scene a user who waits for their follower: once it has been out
 of the tracker's sight for AFTER seconds it stands still until seen again (the scene field ``target_waits_s``;
 ``--target-walks-on`` clears it). ``--target-lead M`` makes it walk no faster than its nominal speed while farther
-than M metres from the tracker (the scene field ``target_lead_m``; 0 clears it). ``--people-clearance M`` makes
+than M metres from the tracker (the scene field ``target_lead_m``; 0 clears it). ``--give-way S`` makes people whose
+way the tracker blocks wait S seconds, then take a way leading away from it (``people_give_way_s``; 0 clears it).
+``--people-clearance M`` makes
 people (the target too) plan over the cells where a disc of M metres fits (the scene field ``people_clearance_m``;
 0.3: only where the tracker fits). Two changes of
 the oracle, not the world: ``--follow-within CM`` sets its cap on the distance goal rho* (0: none; the oracle's
 is 250), and ``--backs-up`` makes it back up 0.5 m after five steps of a forward command that did not move it.
 
 Usage: python scripts/feasibility_whatif.py [--top-speed 1.5] [--turn-rate 30] [--target-factor 0.8 1.2]
-       [--target-speed 1.0] [--target-waits 1 | --target-walks-on] [--target-lead 2.5] [--people-clearance 0.3]
-       [--follow-within 250] [--backs-up]
+       [--target-speed 1.0] [--target-waits 1 | --target-walks-on] [--target-lead 2.5] [--give-way 1]
+       [--people-clearance 0.3] [--follow-within 250] [--backs-up]
        [--episodes 20] --env UCEVT-Supermarket-v0 ...
 """
 
@@ -42,6 +44,8 @@ def main() -> None:
     ap.add_argument("--target-lead", type=float, default=None, metavar="M",
                     help="the target walks no faster than its nominal speed while farther than this from the tracker "
                          "(0: no limit)")
+    ap.add_argument("--give-way", type=float, default=None, metavar="S",
+                    help="people the tracker blocks wait this long, then take a way leading away (0: 2 s, any way)")
     ap.add_argument("--people-clearance", type=float, default=None, metavar="M",
                     help="people plan over the cells where a disc of this radius fits [m]")
     ap.add_argument("--follow-within", type=float, default=None, metavar="CM", help="cap the oracle's rho* [cm]")
@@ -64,6 +68,8 @@ def main() -> None:
         scene_fields["target_waits_s"] = None if args.target_walks_on else args.target_waits
     if args.target_lead is not None:
         scene_fields["target_lead_m"] = args.target_lead or None
+    if args.give_way is not None:
+        scene_fields["people_give_way_s"] = args.give_way or None
     if args.people_clearance is not None:
         scene_fields["people_clearance_m"] = args.people_clearance
     if scene_fields:

@@ -17,7 +17,7 @@ prints a Markdown table:
 
 ``hidden %`` is measured with the first oracle of ``--oracle``.
 Usage: python scripts/scene_table.py [--env ID ...] [--episodes 20] [--speeds 0.5 1.0 2.0] [--oracle both]
-       [--pictures docs/img]
+       [--pictures docs/img] [--first-seed 1000]
 """
 
 from __future__ import annotations
@@ -49,8 +49,10 @@ class PlannedOracle:
     the 90° view). Otherwise it drives along a path planned over the tracker's free cells to where the target is,
     round the cars and the people on its way where they stand now (unless that is a long detour): full speed when
     the next waypoint is within 20° of its heading, slower as the heading error grows, turning at full rate
-    towards the waypoint. It does not respect rho* beyond 250 cm, nor while it chases: it measures feasibility
-    (can a tracker keep the target for 500 steps?), not the task.
+    towards the waypoint. It never steps within 1.02 m of the target (a collision is < 1 m in front), turning to
+    the target instead, and once stuck twice within 2 s it backs out 0.5 m. It does not respect rho* beyond
+    250 cm, nor while it chases: it measures feasibility (can a tracker keep the target for 500 steps?), not the
+    task.
     """
 
     privileged = True
@@ -189,14 +191,15 @@ def layout_stats(env) -> dict:
     return {"levels": elevation_levels(grid.height_m, world.planner.free), "cover": float(grid.blocked[1:-1, 1:-1].mean())}
 
 
-def oracle_run(env_id: str, speed: float, episodes: int, planned: bool = False) -> dict:
+def oracle_run(env_id: str, speed: float, episodes: int, planned: bool = False,
+               first_seed: int = FIRST_SEED) -> dict:
     """SR, AR, end reasons and hidden-step share of the oracle (or ``PlannedOracle``) over seeded episodes."""
     env = gym.make(env_id, target_speed_mps=speed)
     agent = PlannedOracle(env) if planned else StatePIDOracle()
     hidden, steps, failed, returns, reasons = 0, 0, [], [], {}
     for k in range(episodes):
-        obs, info = env.reset(seed=FIRST_SEED + k)
-        agent.reset(FIRST_SEED + k)
+        obs, info = env.reset(seed=first_seed + k)
+        agent.reset(first_seed + k)
         done, total = False, 0.0
         while not done:
             obs, r, term, trunc, info = env.step(agent.act(obs, info))
@@ -207,7 +210,7 @@ def oracle_run(env_id: str, speed: float, episodes: int, planned: bool = False) 
         returns.append(total)
         reasons[info["end_reason"]] = reasons.get(info["end_reason"], 0) + 1
         if info["end_reason"] != "max_steps":
-            failed.append((FIRST_SEED + k, info["step"], info["end_reason"]))
+            failed.append((first_seed + k, info["step"], info["end_reason"]))
     stats = layout_stats(env)
     env.close()
     return {"SR": reasons.get("max_steps", 0) / episodes, "AR": float(np.mean(returns)), "reasons": reasons,
@@ -238,16 +241,18 @@ def main() -> None:
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.5, 1.0, 2.0])
     ap.add_argument("--oracle", choices=["pid", "planned", "both"], default="both")
     ap.add_argument("--pictures", type=Path, default=None, help="folder to write one PNG per scene into")
+    ap.add_argument("--first-seed", type=int, default=FIRST_SEED, help="seeds first-seed, first-seed + 1, ...")
     args = ap.parse_args()
     speeds = sorted(set(args.speeds) | {1.0})
     kinds = {"pid": [False], "planned": [True], "both": [False, True]}[args.oracle]
     cols = [(planned, v) for planned in kinds for v in speeds]
-    print(f"oracle episodes per figure: {args.episodes}, seeds {FIRST_SEED}–{FIRST_SEED + args.episodes - 1}")
+    print(f"oracle episodes per figure: {args.episodes}, seeds {args.first_seed}–{args.first_seed + args.episodes - 1}")
     print("| scene | hidden % | levels | cover % | "
           + " | ".join(f"SR {'planned' if pl else 'PID'} @ {v:.1f}" for pl, v in cols) + " |")
     print("|---|---:|---:|---:|" + "---:|" * len(cols))
     for env_id in args.env:
-        runs = {(pl, v): oracle_run(env_id, v, args.episodes, planned=pl) for pl, v in cols}
+        runs = {(pl, v): oracle_run(env_id, v, args.episodes, planned=pl, first_seed=args.first_seed)
+                for pl, v in cols}
         base = runs[(kinds[0], 1.0)]
         srs = " | ".join(f"{runs[c]['SR']:.2f}" for c in cols)
         print(f"| {env_id} | {100 * base['hidden']:.1f} | {base['levels']} | {100 * base['cover']:.1f} | {srs} |",

@@ -94,8 +94,10 @@ class UCEVTEnv(gym.Env):
     its actual speed varies ×0.8–1.2 in segments of 2–6 s, with pauses.
     In the nine unseen scenes the target is a user who keeps their follower
     (scene fields; FlexibleRoom, where the dataset was collected, has
-    neither): people walk only where the tracker fits
-    (``people_clearance_m`` 0.3); once the target has been out of the
+    none): people walk only where the tracker fits
+    (``people_clearance_m`` 0.3), and one whose way the tracker blocks waits
+    ``people_give_way_s`` (1 s, else 2 s) and then takes a way that leads
+    away from it; once the target has been out of the
     tracker's sight for ``target_waits_s`` (1 s) it stands still until it is
     seen again, unless it stands on a road (a car would wait for it); and
     while it is more than ``target_lead_m`` (2.5 m) from the tracker it walks
@@ -138,8 +140,8 @@ class UCEVTEnv(gym.Env):
       changed (2026-12-14: the waiting target, people's clearance, cars that
       ignore someone beside their rear half, and a tracker that drives out of
       a car that came onto it; 2026-12-14, later: the target that paces a
-      follower more than 2.5 m behind); each time every leaderboard entry's
-      unseen episodes were re-run.
+      follower more than 2.5 m behind, and people who give way); each time
+      every leaderboard entry's unseen episodes were re-run.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
