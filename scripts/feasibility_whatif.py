@@ -12,11 +12,11 @@ of the tracker's sight for AFTER seconds it stands still until seen again (the s
 ``--target-walks-on`` clears it). ``--target-lead M`` makes it walk no faster than its nominal speed while farther
 than M metres from the tracker (the scene field ``target_lead_m``; 0 clears it). ``--give-way S`` makes people whose
 way the tracker blocks wait S seconds, then take a way leading away from it (``people_give_way_s``; 0 clears it).
-``--people-clearance M`` makes
-people (the target too) plan over the cells where a disc of M metres fits (the scene field ``people_clearance_m``;
-0.3: only where the tracker fits). Two changes of
-the oracle, not the world: ``--follow-within CM`` sets its cap on the distance goal rho* (0: none; the oracle's
-is 250), and ``--backs-up`` makes it back up 0.5 m after five steps of a forward command that did not move it.
+``--people-clearance M`` makes people (the target too) plan over the cells where a disc of M metres fits (the scene
+field ``people_clearance_m``; 0.3: only where the tracker fits). Two changes of the oracle, not the world:
+``--follow-within CM`` sets its cap on the distance goal rho* (0: none; the oracle's is 250), and ``--backs-up``
+makes it back up 0.5 m after five steps of a forward command that did not move it (the oracle itself backs out
+only once stuck twice within 2 s).
 
 Usage: python scripts/feasibility_whatif.py [--top-speed 1.5] [--turn-rate 30] [--target-factor 0.8 1.2]
        [--target-speed 1.0] [--target-waits 1 | --target-walks-on] [--target-lead 2.5] [--give-way 1]
