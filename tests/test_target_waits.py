@@ -13,11 +13,17 @@ from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
 STILL = np.zeros(2, np.float32)
 
 
+def _room_env(seed, **fields):
+    """FlexibleRoom with scene ``fields`` replaced, the target alone at 1 m/s, after a seeded reset."""
+    spec = dataclasses.replace(SceneSpec.load(SCENES_DIR / "flexible_room.json"), **fields)
+    env = UCEVTEnv(spec, distractors=0, n_switches=0, target_speed_mps=1.0)
+    env.reset(seed=seed)
+    return env
+
+
 def _hidden_target_positions(target_waits_s, steps=30):
     """Turn the tracker away from the target at reset, then stand still: the target's position per step."""
-    spec = dataclasses.replace(SceneSpec.load(SCENES_DIR / "flexible_room.json"), target_waits_s=target_waits_s)
-    env = UCEVTEnv(spec, distractors=0, n_switches=0, target_speed_mps=1.0)
-    env.reset(seed=3)
+    env = _room_env(3, target_waits_s=target_waits_s)
     world = env.world
     world.tracker.yaw += math.pi  # the target is now behind the tracker
     walker, out = world.target.walker, []
@@ -45,18 +51,18 @@ def test_without_the_field_the_target_walks_on():
 def test_the_training_room_target_walks_on_and_the_unseen_scenes_target_waits():
     """FlexibleRoom keeps the walk its dataset was collected with."""
     room = SceneSpec.load(SCENES_DIR / "flexible_room.json")
-    assert room.target_waits_s is None and room.target_lead_m is None and room.people_clearance_m == pytest.approx(0.25)
+    assert (room.target_waits_s, room.target_lead_m, room.people_give_way_s) == (None, None, None)
+    assert room.people_clearance_m == pytest.approx(0.25)
     for path in sorted(SCENES_DIR.glob("*.json")):
         spec = SceneSpec.load(path)
         if spec.split == "unseen":
-            assert (spec.target_waits_s, spec.target_lead_m, spec.people_clearance_m) == (1.0, 2.5, 0.3), spec.name
+            fields = (spec.target_waits_s, spec.target_lead_m, spec.people_give_way_s, spec.people_clearance_m)
+            assert fields == (1.0, 2.5, 1.0, 0.3), spec.name
 
 
 def _target_speeds(target_lead_m, seed, steps=100):
     """The tracker stands still; per step: the target's distance before it, its segment's factor, its speed."""
-    spec = dataclasses.replace(SceneSpec.load(SCENES_DIR / "flexible_room.json"), target_lead_m=target_lead_m)
-    env = UCEVTEnv(spec, distractors=0, n_switches=0, target_speed_mps=1.0)
-    env.reset(seed=seed)
+    env = _room_env(seed, target_lead_m=target_lead_m)
     world, out = env.world, []
     for _ in range(steps):
         rho_m = world.target_polar()[0] / 100.0
