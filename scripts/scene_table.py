@@ -43,16 +43,18 @@ FIRST_SEED = 1000
 class PlannedOracle:
     """The state-PID oracle, but around obstacles: a check that the tracker can go wherever the target goes.
 
-    Privileged (reads the world). While a straight walk joins tracker and target and the target is visible, it
-    is the paper's state PID with its distance goal capped at 250 cm, and it turns at full rate once the target
-    is more than 30° off-centre (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave
-    the 90° view). Otherwise it drives along a path planned over the tracker's free cells to where the target is,
-    round the cars and the people on its way where they stand now (unless that is a long detour): full speed when
-    the next waypoint is within 20° of its heading, slower as the heading error grows, turning at full rate
-    towards the waypoint. It never steps within 1.02 m of the target (a collision is < 1 m in front), turning to
-    the target instead, and once stuck twice within 2 s it backs out 0.5 m. It does not respect rho* beyond
-    250 cm, nor while it chases: it measures feasibility (can a tracker keep the target for 500 steps?), not the
-    task.
+    Privileged (reads the world). While a straight walk joins tracker and target and the target is visible, it is
+    the paper's state PID with its distance goal capped at 250 cm, and it turns at full rate once the target is more
+    than 30° off-centre (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave the 90°
+    view). Otherwise it walks in the target's footsteps: from the latest of the target's positions of the last 15 s
+    that it can walk straight to, along the rest of them (one per 0.3 s), the way round the target took. Where those
+    are not free for it now (a car or a person on them) or it has just been stuck there, it takes a path planned
+    over its free cells to where the target is, round the cars and the people on its way where they stand now
+    (unless that is a long detour). Either way it drives full speed when the next waypoint is within 20° of its
+    heading, slower as the heading error grows, turning at full rate towards the waypoint. It never steps within
+    1.02 m of the target (a collision is < 1 m in front), turning to the target instead, and once stuck twice within
+    2 s it backs out 0.5 m. It does not respect rho* beyond 250 cm, nor while it chases: it measures feasibility
+    (can a tracker keep the target for 500 steps?), not the task.
     """
 
     privileged = True
@@ -65,6 +67,7 @@ class PlannedOracle:
     PEOPLE_NEAR_M = 3.0  # other people this near, standing on its way, are obstacles to plan round ...
     DETOUR_M = 4.0  # ... unless the way round them is this much longer than the way through
     STALL_STEPS, STRICT_STEPS = 3, 20  # 0.3 s pushing without moving; then 2 s of waypoints reached exactly
+    TRAIL_STEPS, TRAIL_EVERY = 150, 3  # the target's footprints of the last 15 s, one waypoint per 0.3 s
     BACKUP_STEPS = 5  # stalled again in those 2 s: 0.5 s (0.5 m) backwards
 
     def __init__(self, env):
@@ -75,7 +78,7 @@ class PlannedOracle:
         self.world = self.env.unwrapped.world
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
-        self.path, self.replan = [], 0
+        self.path, self.replan, self.trail = [], 0, []
         self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
 
     def act(self, observation, info) -> np.ndarray:
@@ -98,6 +101,7 @@ class PlannedOracle:
             self.last_xy = None
             return np.array([-1.0, 0.0], dtype=np.float32)
         start, goal = (t.x, t.y), (g.x, g.y)
+        self.trail = (self.trail + [goal])[-self.TRAIL_STEPS:]
         in_line = self._people_in_the_way(start, [goal])
         planner = self._planner_now(in_line)
         if info["target_visible"] and planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
@@ -106,16 +110,9 @@ class PlannedOracle:
                 action[1] = np.sign(info["theta"])
             return action
         if self.replan <= 0 or not self.path:
-            # Round the cars and the people standing on the static path, where they stand now, unless that fails
-            # (the target on the road, in a car's clearance) or is a long way round (someone in a narrow passage,
-            # who will step aside): then over the static map, as they move on.
-            static = self.planner.plan(start, goal)
-            on_path = self._people_in_the_way(start, static or [goal])
-            # The same people as on the line (often none, in Suburb just the cars): the same grid, no second build.
-            around = (planner if on_path == in_line else self._planner_now(on_path)).plan(start, goal)
-            if around and static and _length(start, around) > _length(start, static) + self.DETOUR_M:
-                around = None
-            self.path = around or static or []
+            # Once stuck, the planned way: the target's own may be where the tracker just jammed.
+            self.path = (None if self.strict else self._trail_route(start, goal, planner)) \
+                or self._planned_route(start, goal, in_line, planner)
             self.replan = self.REPLAN_STEPS
         self.replan -= 1
         here = grid.cell(t.x, t.y)
@@ -142,6 +139,33 @@ class PlannedOracle:
         turn_per_step = ANGULAR_SCALE_DPS * DT_S  # a full-rate command turns this much in one step
         self._watch_for_stall(linear)
         return np.array([linear, np.clip(right_deg / turn_per_step, -1.0, 1.0)], dtype=np.float32)
+
+    def _planned_route(self, start, goal, in_line, planner) -> list[tuple[float, float]]:
+        """The shortest way to the target (``in_line``: the people on the straight walk; ``planner``: round them)."""
+        # Round the cars and the people standing on the static path, where they stand now, unless that fails
+        # (the target on the road, in a car's clearance) or is a long way round (someone in a narrow passage,
+        # who will step aside): then over the static map, as they move on.
+        static = self.planner.plan(start, goal)
+        on_path = self._people_in_the_way(start, static or [goal])
+        # The same people as on the line (often none, in Suburb just the cars): the same grid, no second build.
+        around = (planner if on_path == in_line else self._planner_now(on_path)).plan(start, goal)
+        if around and static and _length(start, around) > _length(start, static) + self.DETOUR_M:
+            around = None
+        return around or static or []
+
+    def _trail_route(self, start, goal, planner) -> list[tuple[float, float]] | None:
+        """Where the target walked, from its latest footprint the tracker can walk straight to; None when none is."""
+        grid = self.world.scene.grid
+        here = grid.cell(*start)
+        for k in range(len(self.trail) - 1, -1, -2):
+            if planner.line_is_walkable(here, grid.cell(*self.trail[k])):
+                route = self.trail[k::self.TRAIL_EVERY]
+                route += [goal] if route[-1] != goal else []
+                people = self._people_in_the_way(start, route)
+                now = self._planner_now(people) if people else planner  # the cars where they are now, too
+                legs = zip([start] + route[:-1], route)
+                return route if all(now.line_is_walkable(grid.cell(*a), grid.cell(*b)) for a, b in legs) else None
+        return None
 
     def _watch_for_stall(self, linear: float) -> None:
         """Count path steps whose forward command (at least half speed) did not move the tracker 2 cm."""

@@ -152,3 +152,68 @@ def test_a_target_near_but_round_a_corner_it_drives_to(supermarket):
             "target_visible": False}
     action = oracle.act(None, info)
     assert action[0] == 1.0 and abs(action[1]) < 1e-3
+
+
+def _detour_trail(world, oracle):
+    """Tracker spot a, target spot b round a shelf, and a way a -> m -> b that the target took: two straight legs,
+    m more than 1 m off the planner's shortest way. Returns a, m, b and the footprints, one per 0.1 m."""
+    planner, grid = oracle.planner, world.scene.grid
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(planner.free)]
+    rng = np.random.default_rng(2)
+
+    def within(c, low_m, high_m):  # free cells this far from c in a straight walk, a random sample
+        return [d for d in (cells[k] for k in rng.integers(len(cells), size=400))
+                if low_m < math.dist(grid.centre(*c), grid.centre(*d)) < high_m and planner.line_is_walkable(c, d)]
+
+    for a in (cells[k] for k in rng.integers(len(cells), size=200)):
+        for m in within(a, 2.0, 4.0)[:5]:
+            pa, pm = grid.centre(*a), grid.centre(*m)
+            for b in within(m, 2.0, 4.0):
+                pb = grid.centre(*b)
+                shortest = None if planner.line_is_walkable(a, b) else planner.plan(pa, pb)
+                if shortest and min(_segment_to_path(pm, pa, shortest)) > 1.0:
+                    legs = ((pa, pm), (pm, pb))
+                    steps = [np.linspace(p, q, int(math.dist(p, q) / 0.1) + 1) for p, q in legs]
+                    return pa, pm, pb, [tuple(float(v) for v in xy) for xy in np.concatenate(steps)]
+    raise AssertionError("no detour found")
+
+
+def _segment_to_path(p, start, path):
+    return [scene_table._segment_distance(p, u, v) for u, v in zip([start] + path[:-1], path)]
+
+
+def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
+    """The way the target took, from its latest footprint in a straight walk, not the planner's shorter way."""
+    world, oracle = supermarket
+    a, m, b, footprints = _detour_trail(world, oracle)
+    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0,
+            "target_visible": False}
+    _place(world, a, math.atan2(m[1] - a[1], m[0] - a[0]), b)
+    oracle.trail, oracle.path = list(footprints), []
+    action = oracle.act(None, info)
+    grid = world.scene.grid
+    # The latest footprint a straight walk reaches is m or one beyond it, on the leg m -> b; every third is kept.
+    first = oracle.path[0]
+    assert scene_table._segment_distance(first, m, b) < 0.15
+    assert oracle.planner.line_is_walkable(grid.cell(*a), grid.cell(*first))
+    assert oracle.path[-1] == b and len(oracle.path) <= len(footprints) // 3 + 2
+    assert all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert action[0] > 0.0  # on its way (facing m, the first footprint is nearly straight ahead)
+    # Stuck a moment ago (strict), it takes the planned way instead: none of it runs along m -> b.
+    oracle.path, oracle.strict = [], 10
+    oracle.act(None, info)
+    assert not all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+
+
+def test_footsteps_through_a_person_are_not_taken(supermarket):
+    world, oracle = supermarket
+    a, m, b, footprints = _detour_trail(world, oracle)
+    shopper = world.people[1].walker
+    k = 0.7 / math.dist(a, m)  # 0.7 m out along the first leg: in the way of every straight walk onto the trail
+    shopper.x, shopper.y = a[0] + k * (m[0] - a[0]), a[1] + k * (m[1] - a[1])
+    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0,
+            "target_visible": False}
+    _place(world, a, 0.0, b)
+    oracle.trail, oracle.path = list(footprints), []
+    oracle.act(None, info)
+    assert oracle.path and not all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
