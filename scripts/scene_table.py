@@ -48,13 +48,14 @@ class PlannedOracle:
     than 30° off-centre (the PID's bearing goal of up to ±25° would otherwise let a crossing target leave the 90°
     view). Otherwise it walks in the target's footsteps: from the latest of the target's positions of the last 15 s
     that it can walk straight to, along the rest of them (one per 0.3 s), the way round the target took. Where those
-    are not free for it now (a car or a person on them) or it has just been stuck there, it takes a path planned
-    over its free cells to where the target is, round the cars and the people on its way where they stand now
-    (unless that is a long detour). Either way it drives full speed when the next waypoint is within 20° of its
-    heading, slower as the heading error grows, turning at full rate towards the waypoint. It never steps within
-    1.02 m of the target (a collision is < 1 m in front), turning to the target instead, and once stuck twice within
-    2 s it backs out 0.5 m. It does not respect rho* beyond 250 cm, nor while it chases: it measures feasibility
-    (can a tracker keep the target for 500 steps?), not the task.
+    are not free for it now (a car or a person on them), loop 2 m longer than the shortest way (which at 2.0 m/s
+    leaves it behind) or it has just been stuck there, it takes a path planned over its free cells to where the
+    target is, round the cars and the people on its way where they stand now (unless that is a long detour). Either
+    way it drives full speed when the next waypoint is within 20° of its heading, slower as the heading error grows,
+    turning at full rate towards the waypoint. It never steps within 1.02 m of the target (a collision is < 1 m in
+    front), turning to the target instead, and once stuck twice within 2 s it backs out 0.5 m. It does not respect
+    rho* beyond 250 cm, nor while it chases: it measures feasibility (can a tracker keep the target for 500 steps?),
+    not the task.
     """
 
     privileged = True
@@ -68,6 +69,7 @@ class PlannedOracle:
     DETOUR_M = 4.0  # ... unless the way round them is this much longer than the way through
     STALL_STEPS, STRICT_STEPS = 3, 20  # 0.3 s pushing without moving; then 2 s of waypoints reached exactly
     TRAIL_STEPS, TRAIL_EVERY = 150, 3  # the target's footprints of the last 15 s, one waypoint per 0.3 s
+    TRAIL_DETOUR_M = 2.0  # ... unless they loop this much longer than the planned way
     BACKUP_STEPS = 5  # stalled again in those 2 s: 0.5 s (0.5 m) backwards
 
     def __init__(self, env):
@@ -111,8 +113,10 @@ class PlannedOracle:
             return action
         if self.replan <= 0 or not self.path:
             # Once stuck, the planned way: the target's own may be where the tracker just jammed.
-            self.path = (None if self.strict else self._trail_route(start, goal, planner)) \
-                or self._planned_route(start, goal, in_line, planner)
+            planned = self._planned_route(start, goal, in_line, planner)
+            trail = None if self.strict else self._trail_route(start, goal, planner)
+            self.path = trail if trail and (not planned or _length(start, trail) <= _length(start, planned)
+                                            + self.TRAIL_DETOUR_M) else planned
             self.replan = self.REPLAN_STEPS
         self.replan -= 1
         here = grid.cell(t.x, t.y)

@@ -217,3 +217,23 @@ def test_footsteps_through_a_person_are_not_taken(supermarket):
     oracle.trail, oracle.path = list(footprints), []
     oracle.act(None, info)
     assert oracle.path and not all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+
+
+def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermarket):
+    """The footsteps are taken while they are at most TRAIL_DETOUR_M longer than the planned way, not beyond."""
+    world, oracle = supermarket
+    a, m, b, footprints = _detour_trail(world, oracle)
+    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0,
+            "target_visible": False}
+    _place(world, a, 0.0, b)
+    oracle.trail, oracle.path = list(footprints), []
+    oracle.act(None, info)
+    trail_way = list(oracle.path)
+    planned = oracle.planner.plan(a, b)
+    extra_m = scene_table._length(a, trail_way) - scene_table._length(a, planned)
+    assert extra_m > 0.0
+    for allowed_m, expected in ((extra_m + 0.05, trail_way), (extra_m - 0.05, planned)):
+        oracle.TRAIL_DETOUR_M = allowed_m
+        oracle.trail, oracle.path = list(footprints), []
+        oracle.act(None, info)
+        assert oracle.path == expected
