@@ -178,6 +178,11 @@ def _detour_trail(world, oracle):
     raise AssertionError("no detour found")
 
 
+def _hidden_ahead(a, b):
+    """The info of a hidden target at b, seen from a, dead ahead."""
+    return {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0, "target_visible": False}
+
+
 def _segment_to_path(p, start, path):
     return [scene_table._segment_distance(p, u, v) for u, v in zip([start] + path[:-1], path)]
 
@@ -186,8 +191,7 @@ def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
     """The way the target took, from its latest footprint in a straight walk, not the planner's shorter way."""
     world, oracle = supermarket
     a, m, b, footprints = _detour_trail(world, oracle)
-    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0,
-            "target_visible": False}
+    info = _hidden_ahead(a, b)
     _place(world, a, math.atan2(m[1] - a[1], m[0] - a[0]), b)
     oracle.trail, oracle.path = list(footprints), []
     action = oracle.act(None, info)
@@ -211,8 +215,7 @@ def test_footsteps_through_a_person_are_not_taken(supermarket):
     shopper = world.people[1].walker
     k = 0.7 / math.dist(a, m)  # 0.7 m out along the first leg: in the way of every straight walk onto the trail
     shopper.x, shopper.y = a[0] + k * (m[0] - a[0]), a[1] + k * (m[1] - a[1])
-    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0,
-            "target_visible": False}
+    info = _hidden_ahead(a, b)
     _place(world, a, 0.0, b)
     oracle.trail, oracle.path = list(footprints), []
     oracle.act(None, info)
@@ -223,8 +226,7 @@ def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermar
     """The footsteps are taken while they are at most TRAIL_DETOUR_M longer than the planned way, not beyond."""
     world, oracle = supermarket
     a, m, b, footprints = _detour_trail(world, oracle)
-    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 250.0, "goal_theta": 0.0,
-            "target_visible": False}
+    info = _hidden_ahead(a, b)
     _place(world, a, 0.0, b)
     oracle.trail, oracle.path = list(footprints), []
     oracle.act(None, info)
