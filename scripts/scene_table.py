@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections import deque
 from pathlib import Path
 
 import gymnasium as gym
@@ -80,7 +81,7 @@ class PlannedOracle:
         self.world = self.env.unwrapped.world
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
-        self.path, self.replan, self.trail = [], 0, []
+        self.path, self.replan, self.trail = [], 0, deque(maxlen=self.TRAIL_STEPS)
         self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
 
     def act(self, observation, info) -> np.ndarray:
@@ -103,7 +104,7 @@ class PlannedOracle:
             self.last_xy = None
             return np.array([-1.0, 0.0], dtype=np.float32)
         start, goal = (t.x, t.y), (g.x, g.y)
-        self.trail = (self.trail + [goal])[-self.TRAIL_STEPS:]
+        self.trail.append(goal)
         in_line = self._people_in_the_way(start, [goal])
         planner = self._planner_now(in_line)
         if info["target_visible"] and planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
@@ -158,17 +159,20 @@ class PlannedOracle:
         return around or static or []
 
     def _trail_route(self, start, goal, planner) -> list[tuple[float, float]] | None:
-        """Where the target walked, from its latest footprint the tracker can walk straight to; None when none is."""
-        grid = self.world.scene.grid
+        """Where the target walked, from its latest footprint the tracker can walk straight to.
+
+        None when it can walk straight to none, or when a leg on from there is not free now.
+        """
+        grid, trail = self.world.scene.grid, list(self.trail)
         here = grid.cell(*start)
-        for k in range(len(self.trail) - 1, -1, -2):
-            if planner.line_is_walkable(here, grid.cell(*self.trail[k])):
-                route = self.trail[k::self.TRAIL_EVERY]
+        for k in range(len(trail) - 1, -1, -2):
+            if planner.line_is_walkable(here, grid.cell(*trail[k])):
+                route = trail[k::self.TRAIL_EVERY]
                 route += [goal] if route[-1] != goal else []
                 people = self._people_in_the_way(start, route)
                 now = self._planner_now(people) if people else planner  # the cars where they are now, too
-                legs = zip([start] + route[:-1], route)
-                return route if all(now.line_is_walkable(grid.cell(*a), grid.cell(*b)) for a, b in legs) else None
+                free = all(now.line_is_walkable(grid.cell(*a), grid.cell(*b)) for a, b in _legs(start, route))
+                return route if free else None
         return None
 
     def _watch_for_stall(self, linear: float) -> None:
@@ -182,7 +186,7 @@ class PlannedOracle:
     def _people_in_the_way(self, start, path) -> list[tuple[float, float]]:
         """Other people within PEOPLE_NEAR_M of the tracker who stand on ``path`` (walked from ``start``)."""
         reach = TRACKER_RADIUS_M + PERSON_RADIUS_M
-        legs = list(zip([start] + list(path[:-1]), path))
+        legs = _legs(start, path)
         near = [(q.walker.x, q.walker.y) for q in self.world.people[1:]
                 if math.dist((q.walker.x, q.walker.y), start) < self.PEOPLE_NEAR_M]
         return [xy for xy in near if any(_segment_distance(xy, a, b) < reach for a, b in legs)]
@@ -208,8 +212,13 @@ def _segment_distance(p, a, b) -> float:
     return math.dist(p, (a[0] + k * ax, a[1] + k * ay))
 
 
+def _legs(start, path) -> list:
+    """The straight legs (a, b) of walking ``path`` from ``start``."""
+    return list(zip([start] + list(path[:-1]), path))
+
+
 def _length(start, path) -> float:
-    return sum(math.dist(a, b) for a, b in zip([start] + path[:-1], path))
+    return sum(math.dist(a, b) for a, b in _legs(start, path))
 
 
 def layout_stats(env) -> dict:

@@ -2,6 +2,7 @@
 
 import importlib.util
 import math
+from collections import deque
 from pathlib import Path
 
 import gymnasium as gym
@@ -193,7 +194,7 @@ def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
     a, m, b, footprints = _detour_trail(world, oracle)
     info = _hidden_ahead(a, b)
     _place(world, a, math.atan2(m[1] - a[1], m[0] - a[0]), b)
-    oracle.trail, oracle.path = list(footprints), []
+    oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
     action = oracle.act(None, info)
     grid = world.scene.grid
     # The latest footprint a straight walk reaches is m or one beyond it, on the leg m -> b; every third is kept.
@@ -217,7 +218,7 @@ def test_footsteps_through_a_person_are_not_taken(supermarket):
     shopper.x, shopper.y = a[0] + k * (m[0] - a[0]), a[1] + k * (m[1] - a[1])
     info = _hidden_ahead(a, b)
     _place(world, a, 0.0, b)
-    oracle.trail, oracle.path = list(footprints), []
+    oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
     oracle.act(None, info)
     assert oracle.path and not all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
 
@@ -228,7 +229,7 @@ def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermar
     a, m, b, footprints = _detour_trail(world, oracle)
     info = _hidden_ahead(a, b)
     _place(world, a, 0.0, b)
-    oracle.trail, oracle.path = list(footprints), []
+    oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
     oracle.act(None, info)
     trail_way = list(oracle.path)
     planned = oracle.planner.plan(a, b)
@@ -236,6 +237,6 @@ def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermar
     assert extra_m > 0.0
     for allowed_m, expected in ((extra_m + 0.05, trail_way), (extra_m - 0.05, planned)):
         oracle.TRAIL_DETOUR_M = allowed_m
-        oracle.trail, oracle.path = list(footprints), []
+        oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
         oracle.act(None, info)
         assert oracle.path == expected
