@@ -32,18 +32,19 @@ def test_control_loop_input_follows_each_new_goal_and_keeps_no_stale_plane():
     assert network_input_np("image", mask, boxes[0])[0][1].sum() == 16 * 32
 
 
-def _policy(goal_input: str) -> AGAPPolicy:
-    """The shipped weights for the paper's image goal; a seeded fresh network for the other goal inputs."""
-    if goal_input == "image":
+def _policy(goal_input: str, mask_input: str = "categories") -> AGAPPolicy:
+    """The shipped weights for the paper's image goal; a seeded fresh network for the other inputs."""
+    if goal_input == "image" and mask_input == "categories":
         return load_policy(DEFAULT_WEIGHTS)
-    cfg = AGAPConfig(goal_input=goal_input)
+    cfg = AGAPConfig(goal_input=goal_input, mask_input=mask_input)
     torch.manual_seed(0)
     return AGAPPolicy(cfg, RecurrentTrunk(cfg).eval(), TanhGaussianActor(cfg).eval())
 
 
-@pytest.mark.parametrize("goal_input", ["image", "vector", "none"])
-def test_fast_path_equals_the_training_forward_pass(goal_input):
-    policy = _policy(goal_input)
+@pytest.mark.parametrize("goal_input, mask_input", [("image", "categories"), ("vector", "categories"),
+                                                    ("none", "categories"), ("image", "target")])
+def test_fast_path_equals_the_training_forward_pass(goal_input, mask_input):
+    policy = _policy(goal_input, mask_input)
     rng = np.random.default_rng(1)
     masks = (rng.random((12, 64, 64, 3)) * 255).astype(np.uint8)
     boxes = [(0.5, 0.55, 0.1, 0.3 + 0.02 * k) for k in range(12)]
@@ -52,8 +53,47 @@ def test_fast_path_equals_the_training_forward_pass(goal_input):
     policy.reset()
     for m, b, a in zip(masks, boxes, fast):
         x, goal = network_input(goal_input, torch.from_numpy(grey(m))[None, None],
-                                torch.tensor(b, dtype=torch.float32)[None, None])
+                                torch.tensor(b, dtype=torch.float32)[None, None], mask_input)
         with torch.no_grad():
             _, h, policy._state = policy.trunk(x, policy._state, goal)
             slow, _ = policy.actor(h[0, 0], deterministic=True)
         np.testing.assert_array_equal(a, slow.numpy())
+
+
+def test_the_target_only_input_keeps_the_targets_pixels_and_drops_every_other_category():
+    from uc_evt_bench.hievt.agap import config, inputs
+
+    assert config.MASK_INPUTS == inputs.MASK_INPUTS
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[10:20, 30:34] = 255  # the target: 40 pixels
+    mask[40:50, 0:64] = (120, 120, 120)  # a wall (grey 119): gone from the target-only plane
+    mask[20, 30] = (255, 255, 254)  # not quite white (grey 254) is not the target
+    x, _ = network_input_np("image", mask, (0.5, 0.5, 0.25, 0.5), "target")
+    assert x[0].sum() == 40 and x[0][10, 30] == 1.0 and x[0][45, 5] == 0.0 and x[0][20, 30] == 0.0
+    torch_x, _ = network_input("image", torch.from_numpy(grey(mask))[None, None],
+                               torch.tensor([[[0.5, 0.5, 0.25, 0.5]]]), "target")
+    np.testing.assert_array_equal(torch_x[0, 0].numpy(), x)
+    with pytest.raises(ValueError, match="mask_input must be one of"):
+        AGAPConfig(mask_input="rgb")
+
+
+def test_a_target_only_policy_reloads_as_one_and_ignores_the_scene(tmp_path):
+    policy = _policy("image", "target")
+    policy.save(tmp_path / "p.pt")
+    reloaded = load_policy(tmp_path / "p.pt")
+    assert reloaded.cfg.mask_input == "target"
+    target_only = np.zeros((64, 64, 3), np.uint8)
+    target_only[20:40, 30:36] = 255
+    with_walls = target_only.copy()
+    with_walls[45:64] = (120, 120, 120)
+    box = (0.5, 0.5, 0.1, 0.3)
+    actions = []
+    for mask in (target_only, with_walls):
+        reloaded.reset()
+        actions.append(reloaded.act(mask, box))
+    np.testing.assert_array_equal(actions[0], actions[1])
+    categories = _policy("image")  # the shipped policy sees the walls
+    categories.reset()
+    a0 = categories.act(target_only, box)
+    categories.reset()
+    assert not np.array_equal(a0, categories.act(with_walls, box))

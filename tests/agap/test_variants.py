@@ -105,3 +105,53 @@ def test_fixed_goal_data_holds_one_goal_throughout(tmp_path):
         with pytest.raises(ValueError, match="another --dataset-id"):
             collect(120, workers=1, dataset_id="test/flexibleroom/left-v0", root=tmp_path, config=other,
                     progress=False)
+
+
+def test_behaviour_cloning_loss_counts_the_teachers_own_steps_only():
+    from uc_evt_bench.hievt.agap.losses import behaviour_cloning_loss
+
+    mode = torch.tensor([[[0.5, 0.0], [1.0, 1.0], [0.0, -0.5]]])
+    data = torch.tensor([[[0.0, 0.0], [-1.0, -1.0], [0.0, 0.5]]])
+    teacher = torch.tensor([[True, False, True]])
+    # (0.5² + 0) and (0 + 1²) over the two teacher steps: (0.25 + 1) / 2; the noise step's 8 is left out
+    assert behaviour_cloning_loss(mode, data, teacher).item() == pytest.approx(0.625)
+    assert behaviour_cloning_loss(mode, data, torch.zeros(1, 3, dtype=torch.bool)).item() == 0.0
+    with pytest.raises(ValueError, match="bc_weight must be >= 0"):
+        CQLConfig(bc_weight=-1.0)
+
+
+def test_teacher_flags_are_the_recorded_noise_steps_negated(tiny_root):
+    with datasets_root(tiny_root):
+        ds = minari.load_dataset("test/flexibleroom/tiny-v0")
+        data = OfflineData.from_minari(ds)
+        ep = next(ds.iterate_episodes())
+    t = len(ep.rewards)
+    noisy = np.asarray(ep.infos["random_action"][:t], bool)
+    assert 0 < noisy.sum() < t  # the tiny data has both kinds, so the check below can fail
+    np.testing.assert_array_equal(data.teacher[:t], ~noisy)
+    batch = data.sample(np.random.default_rng(0), data.sequence_starts(8), 4, 8)
+    assert batch.teacher.shape == (4, 8) and batch.teacher.dtype == torch.bool
+
+
+def test_behaviour_cloning_pulls_the_policys_mode_to_the_teacher(tiny_root):
+    with datasets_root(tiny_root):
+        data = OfflineData.from_minari(minari.load_dataset("test/flexibleroom/tiny-v0"))
+    starts, rng = data.sequence_starts(8), np.random.default_rng(0)
+    batch = data.sample(np.random.default_rng(1), starts, 16, 8)
+
+    def clone_error(algo):
+        x, goal = network_input("image", batch.grey, batch.goal_box)
+        with torch.no_grad():
+            _z, h, _ = algo.trunk(x, goal=goal)
+            mode, _ = algo.actor(h[:, :-1], deterministic=True)
+        err = ((mode - batch.action) ** 2).sum(-1)
+        return (err[batch.teacher]).mean().item()
+
+    errors = {}
+    for weight in (0.0, 50.0):
+        algo = CQLSAC(AGAPConfig(), CQLConfig(batch_size=16, seq_len=8, cql_n_actions=3, lr=1e-3, bc_weight=weight),
+                      seed=1)
+        for _ in range(80):
+            algo.update(data.sample(rng, starts, 16, 8))
+        errors[weight] = clone_error(algo)
+    assert errors[50.0] < 0.6 * errors[0.0]

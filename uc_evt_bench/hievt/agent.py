@@ -21,7 +21,7 @@ import numpy as np
 from uc_evt_bench.assets import ASSETS
 from uc_evt_bench.geometry import Box, clip_bbox
 from uc_evt_bench.hievt.goal import neutral_box
-from uc_evt_bench.hievt.search import ExitSearch
+from uc_evt_bench.hievt.search import SearchReflexes
 from uc_evt_bench.world.camera import target_box
 
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"
@@ -33,7 +33,7 @@ class HIEVTAgent:
     privileged = False
 
     def __init__(self, weights: str | Path = DEFAULT_WEIGHTS, backend: str = "embedded", asynchronous: bool = False,
-                 aligner=None, exit_search: ExitSearch | None = None):
+                 aligner=None, reflexes: SearchReflexes | None = None):
         import torch
 
         from uc_evt_bench.hievt.agap.policy import load_policy  # torch only when an agent is made
@@ -45,14 +45,14 @@ class HIEVTAgent:
         self.policy = load_policy(weights)
         self.aligner = aligner or SemanticSpatialGoalAligner(backend=backend)
         self.asynchronous = asynchronous
-        self.exit_search = exit_search  # None: the paper's agent, AGAP acts on every step
+        self.reflexes = reflexes  # None: the paper's agent, AGAP acts on every step
         self.service = None
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
         self.policy.reset()
-        if self.exit_search is not None:
-            self.exit_search.reset()
+        if self.reflexes is not None:
+            self.reflexes.reset()
         self._instruction: str | None = None
         self._goal: Box | None = None
         if self.asynchronous:
@@ -76,8 +76,7 @@ class HIEVTAgent:
         goal = self._goal if self._goal is not None else neutral_box()
         # Training drew goal boxes clipped to the image (uc_evt_bench.data.records), so the policy sees the same.
         action = self.policy.act(mask, clip_bbox(goal))  # every step, so the LSTM's state stays in step
-        reflex = None if self.exit_search is None else self.exit_search.action(mask)
-        return action if reflex is None else reflex
+        return action if self.reflexes is None else self.reflexes.act(mask, action)
 
     def _adopt(self, aligned) -> None:
         if aligned is not None and aligned.accepted and aligned.bbox is not None:
@@ -90,8 +89,8 @@ class HIEVTAgent:
 
 
 class HIEVTExitSearchAgent(HIEVTAgent):
-    """``hievt-search``: ``hievt`` plus the exit-search reflex (``uc_evt_bench.hievt.search``), not in the paper."""
+    """``hievt-search``: ``hievt`` plus the search reflexes (``uc_evt_bench.hievt.search``), not in the paper."""
 
     def __init__(self, **kwargs):
-        kwargs.setdefault("exit_search", ExitSearch())
+        kwargs.setdefault("reflexes", SearchReflexes())
         super().__init__(**kwargs)

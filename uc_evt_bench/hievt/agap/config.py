@@ -8,6 +8,7 @@ from typing import Any
 from uc_evt_bench.data import DEFAULT_DATASET_ID
 
 GOAL_INPUTS = ("image", "vector", "none")
+MASK_INPUTS = ("categories", "target")  # kept equal to uc_evt_bench.hievt.agap.inputs.MASK_INPUTS (tested)
 REWARDS = ("iou", "polar")
 
 
@@ -23,10 +24,15 @@ class AGAPConfig:
     # How the goal reaches the aligner: "image" (a plane beside the mask, the paper's AGAP), "vector" (the box's
     # 4 numbers beside the CNN features, Table 3's ablation) or "none" (no goal: one ensembled-RL member).
     goal_input: str = "image"
+    # What of the mask the aligner sees: "categories" (every category's grey level: target 255, the rest 96–124)
+    # or "target" (the target's silhouette alone, 1/0), which leaves no scene context to tie distance to.
+    mask_input: str = "categories"
 
     def __post_init__(self):
         if self.goal_input not in GOAL_INPUTS:
             raise ValueError(f"goal_input must be one of {GOAL_INPUTS}, got {self.goal_input!r}")
+        if self.mask_input not in MASK_INPUTS:
+            raise ValueError(f"mask_input must be one of {MASK_INPUTS}, got {self.mask_input!r}")
 
 
 @dataclass(frozen=True)
@@ -41,6 +47,9 @@ class CQLConfig:
     cql_weight: float = 5.0  # weight of the conservative term (CQL's min_q_weight)
     cql_n_actions: int = 10  # actions of each kind (uniform, π(s), π(s')) in the log-sum-exp estimate
     aux_weight: float = 1.0  # weight of the reward-regression MSE
+    # Not in the paper: weight of a behaviour-cloning term in the actor's loss, the squared distance from the
+    # policy's mode to the teacher's action on the teacher's own steps (TD3+BC, Fujimoto & Gu 2021). 0: off.
+    bc_weight: float = 0.0
     init_alpha: float = 0.1  # initial entropy coefficient
     learn_alpha: bool = True  # tune alpha towards the target entropy -action_dim (SAC v2)
     # The reward learnt from (and regressed by the reward head): "iou" (equation 4, the paper's AGAP) or
@@ -48,6 +57,8 @@ class CQLConfig:
     reward: str = "iou"
 
     def __post_init__(self):
+        if not self.bc_weight >= 0.0:
+            raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight!r}")
         if self.reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
 

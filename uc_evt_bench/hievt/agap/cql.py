@@ -36,7 +36,7 @@ class CQLSAC:
 
     def update(self, batch: SequenceBatch) -> dict[str, float]:
         cfg, n, a_dim = self.cfg, self.cfg.cql_n_actions, self.agap.action_dim
-        x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box)
+        x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input)
         z, h, _ = self.trunk(x, goal=goal)
         predicted_iou = self.trunk.aligner.reward_head(z).squeeze(-1)
         hs, hn = h[:, :-1], h[:, 1:].detach()
@@ -64,6 +64,9 @@ class CQLSAC:
         self.critic.requires_grad_(False)  # the actor's loss moves the actor only
         action, logp = self.actor(hs_fixed)
         actor = losses.actor_loss(self.critic(hs_fixed, action).min(0).values, logp, alpha)
+        if cfg.bc_weight > 0:
+            mode, _ = self.actor(hs_fixed, deterministic=True)
+            actor = actor + cfg.bc_weight * losses.behaviour_cloning_loss(mode, batch.action, batch.teacher)
         self.actor_opt.zero_grad(set_to_none=True)
         actor.backward()
         self.actor_opt.step()

@@ -13,6 +13,10 @@ import numpy as np
 import torch
 
 GREY_WEIGHTS = (77, 150, 29)  # BT.601 luma in 1/256ths: white stays exactly 255
+TARGET_GREY = 255
+# What of the mask the network sees: every category ("categories", the grey plane as it is) or the target's
+# silhouette alone ("target": 1 on the target's pixels, 0 elsewhere).
+MASK_INPUTS = ("categories", "target")
 
 
 def grey(mask: np.ndarray) -> np.ndarray:
@@ -40,19 +44,25 @@ def goal_plane_np(box, size: int) -> np.ndarray:
     return (inside_y[:, None] & inside_x[None, :]).astype(np.float32)
 
 
-def planes(grey_masks: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
+def mask_plane(grey_masks: torch.Tensor, mask_input: str = "categories") -> torch.Tensor:
+    """(..., S, S) uint8 grey masks → (..., S, S) float plane in [0, 1], as ``AGAPConfig.mask_input`` says."""
+    if mask_input == "target":
+        return (grey_masks == TARGET_GREY).float()
+    return grey_masks.float() / 255.0
+
+
+def planes(grey_masks: torch.Tensor, boxes: torch.Tensor, mask_input: str = "categories") -> torch.Tensor:
     """(..., S, S) uint8 grey masks and (..., 4) goal boxes → (..., 2, S, S) float input in [0, 1]."""
     size = grey_masks.shape[-1]
-    return torch.stack([grey_masks.float() / 255.0, goal_plane(boxes.float(), size)], dim=-3)
+    return torch.stack([mask_plane(grey_masks, mask_input), goal_plane(boxes.float(), size)], dim=-3)
 
 
-def network_input(goal_input: str, grey_masks: torch.Tensor, boxes: torch.Tensor):
+def network_input(goal_input: str, grey_masks: torch.Tensor, boxes: torch.Tensor, mask_input: str = "categories"):
     """The trunk's (planes, goal vector or None) for ``AGAPConfig.goal_input``: "image" draws the goal as a plane,
     "vector" passes the box's numbers beside a mask-only plane, "none" drops the goal."""
     if goal_input == "image":
-        return planes(grey_masks, boxes), None
-    mask_plane = (grey_masks.float() / 255.0).unsqueeze(-3)
-    return mask_plane, (boxes.float() if goal_input == "vector" else None)
+        return planes(grey_masks, boxes, mask_input), None
+    return mask_plane(grey_masks, mask_input).unsqueeze(-3), (boxes.float() if goal_input == "vector" else None)
 
 
 @functools.lru_cache(maxsize=16)
@@ -62,12 +72,15 @@ def _cached_goal_plane(box: tuple[float, ...], size: int) -> np.ndarray:
     return plane
 
 
-def network_input_np(goal_input: str, mask: np.ndarray, box):
+def network_input_np(goal_input: str, mask: np.ndarray, box, mask_input: str = "categories"):
     """:func:`network_input` of one env mask in NumPy (the control-loop path): (P, S, S) float32 planes and a
     (4,) float32 goal vector or None; the same pixels and numbers as the torch version."""
     size, image_goal = mask.shape[0], goal_input == "image"
     x = np.empty((2 if image_goal else 1, size, size), np.float32)
-    np.divide(grey(mask), np.float32(255.0), out=x[0], dtype=np.float32)
+    if mask_input == "target":
+        x[0] = grey(mask) == TARGET_GREY
+    else:
+        np.divide(grey(mask), np.float32(255.0), out=x[0], dtype=np.float32)
     if not image_goal:
         return x, (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)
     # The goal stays put for many steps: drawing its plane once per goal saves ~8 % of a control step.

@@ -48,6 +48,16 @@ def actor_loss(q_min: torch.Tensor, logp: torch.Tensor, alpha: float | torch.Ten
     return (alpha * logp - q_min).mean()
 
 
+def behaviour_cloning_loss(mode: torch.Tensor, data_action: torch.Tensor, teacher: torch.Tensor) -> torch.Tensor:
+    """Mean squared distance of the policy's mode from the data's action over the teacher's own steps.
+
+    The teacher's random bursts are left out: averaged in, their uniform actions (mean 0) would pull the
+    clone's commands towards standing still by their share of the data (about 31 %).
+    """
+    weight = teacher.to(mode.dtype)
+    return (((mode - data_action) ** 2).sum(-1) * weight).sum() / weight.sum().clamp(min=1.0)
+
+
 def alpha_loss(log_alpha: torch.Tensor, logp: torch.Tensor, target_entropy: float) -> torch.Tensor:
     """SAC v2 temperature loss: drives the policy's entropy towards ``target_entropy``."""
     return -(log_alpha * (logp.detach() + target_entropy)).mean()

@@ -30,12 +30,12 @@ class AGAPPolicy:
         goal_input = self.cfg.goal_input
         if not deterministic:
             x, goal = network_input(goal_input, torch.from_numpy(grey(mask))[None, None],
-                                    torch.as_tensor(goal_box, dtype=torch.float32)[None, None])
+                                    torch.as_tensor(goal_box, dtype=torch.float32)[None, None], self.cfg.mask_input)
             _, h, self._state = self.trunk(x, self._state, goal)
             action, _ = self.actor(h[0, 0], deterministic=False)
             return action.numpy().astype(np.float32)
         # The control-loop path: one frame, the actor's mode, no log-probability.
-        x, goal = network_input_np(goal_input, mask, goal_box)
+        x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input)
         goal = None if goal is None else torch.from_numpy(goal)[None]
         z = self.trunk.aligner(torch.from_numpy(x)[None].contiguous(memory_format=torch.channels_last), goal)
         h, self._state = self.trunk.lstm(z[None], self._state)

@@ -36,14 +36,17 @@ class SequenceBatch:
     action: torch.Tensor  # (B, L, 2)
     reward: torch.Tensor  # (B, L) IoU after each action (equation 4)
     terminated: torch.Tensor  # (B, L) bool
+    teacher: torch.Tensor  # (B, L) bool: the action is the teacher's own, not one of its random bursts
 
 
 class OfflineData:
     """All episodes concatenated; per-observation arrays, with a zero pad where the last observation has no action."""
 
-    def __init__(self, grey_masks, goal_box, iou, action, reward, terminated, episode_start, episode_steps):
+    def __init__(self, grey_masks, goal_box, iou, action, reward, terminated, episode_start, episode_steps,
+                 teacher=None):
         self.grey, self.goal_box, self.iou = grey_masks, goal_box, iou
         self.action, self.reward, self.terminated = action, reward, terminated
+        self.teacher = np.ones(len(action), bool) if teacher is None else teacher
         self.episode_start, self.episode_steps = episode_start, episode_steps
 
     @classmethod
@@ -52,7 +55,7 @@ class OfflineData:
         holds the per-observation polar values, so the reward head regresses the reward that is learnt."""
         if reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
-        g, box, iou, act, rew, term, starts, steps = [], [], [], [], [], [], [], []
+        g, box, iou, act, rew, term, teacher, starts, steps = [], [], [], [], [], [], [], [], []
         offset = 0
         for ep in tqdm(ds.iterate_episodes(), total=ds.total_episodes, desc="load", disable=not progress):
             t = len(ep.rewards)
@@ -66,11 +69,14 @@ class OfflineData:
             act.append(np.concatenate([ep.actions, np.zeros((1, ep.actions.shape[1]))]).astype(np.float32))
             rew.append(np.append(per_step, 0.0).astype(np.float32))
             term.append(np.append(ep.terminations, False))
+            # Row t of the per-observation info says whether action t was a noise action (the last row: none).
+            teacher.append(~np.asarray(ep.infos["random_action"], bool))
             starts.append(offset)
             steps.append(t)
             offset += t + 1
         return cls(np.concatenate(g), np.concatenate(box), np.concatenate(iou), np.concatenate(act),
-                   np.concatenate(rew), np.concatenate(term), np.asarray(starts), np.asarray(steps))
+                   np.concatenate(rew), np.concatenate(term), np.asarray(starts), np.asarray(steps),
+                   np.concatenate(teacher))
 
     @property
     def total_steps(self) -> int:
@@ -93,4 +99,5 @@ class OfflineData:
         tr = obs[:, :-1]
         return SequenceBatch(torch.from_numpy(self.grey[obs]), torch.from_numpy(self.goal_box[obs]),
                              torch.from_numpy(self.iou[obs]), torch.from_numpy(self.action[tr]),
-                             torch.from_numpy(self.reward[tr]), torch.from_numpy(self.terminated[tr]))
+                             torch.from_numpy(self.reward[tr]), torch.from_numpy(self.terminated[tr]),
+                             torch.from_numpy(self.teacher[tr]))

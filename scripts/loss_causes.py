@@ -1,0 +1,97 @@
+"""How an agent loses the target, and how far from the goal distance it holds it: a replay diagnostic.
+
+Runs an agent on a protocol's seeded episodes (the runner's jobs, env and seeds, so each one is the episode a
+results file of that run holds) and reads the ground truth the agent never sees. For every episode that ends
+"lost" it names why the target stopped counting as visible at the start of the final unseen stretch:
+
+- ``beyond 7.5 m``: in view but more than 750 cm away (the env's visibility range);
+- ``out of the side``: more than 45° off the heading;
+- ``hidden in view``: within range and angle, but no target pixels (behind an obstacle or a person).
+
+It also reports the held distance: the median of rho - rho* [cm] over the steps where the target is visible.
+A positive value is a tracker that hangs back from the instruction's distance.
+
+    python scripts/loss_causes.py --agent hievt --scenes Suburb,DesertRuins --episodes 10 --seed 7000000
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+
+import numpy as np
+
+import uc_evt_bench  # noqa: F401  (registers the envs)
+from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.runner.episode import make_env
+from uc_evt_bench.runner.loading import build, resolve
+from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
+from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
+
+CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
+
+
+def loss_cause(rho_cm: float, theta_deg: float) -> str:
+    """Why the env counts a target at (rho, theta) as unseen: the first of its three conditions that fails."""
+    if abs(theta_deg) > VIEW_HALF_ANGLE_DEG:
+        return "out of the side"
+    if rho_cm > RHO_MAX_CM:
+        return "beyond 7.5 m"
+    return "hidden in view"
+
+
+def final_unseen_start(visible: list[bool]) -> int:
+    """Index of the first step of the trailing run of unseen steps (len(visible) if the last step is seen)."""
+    k = len(visible)
+    while k > 0 and not visible[k - 1]:
+        k -= 1
+    return k
+
+
+def replay(agent, job) -> dict:
+    """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step."""
+    env = make_env(job)
+    privileged = is_privileged(agent)
+    agent.reset(seed=job.seed)
+    obs, info = env.reset(seed=job.seed)
+    rows, done = [], False
+    while not done:
+        rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
+        action = agent.act(obs, info) if privileged else agent.act(obs)
+        obs, _r, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
+    env.close()
+    cause = None
+    if info["end_reason"] == "lost":
+        start = final_unseen_start([r[2] for r in rows])
+        cause = loss_cause(rows[start][0], rows[start][1])
+    return {"end": info["end_reason"], "length": len(rows) - 1, "cause": cause,
+            "offsets": [r[0] - r[3] for r in rows if r[2]]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--agent", required=True, help="as for python -m uc_evt_bench.run")
+    ap.add_argument("--protocol", default="main")
+    ap.add_argument("--scenes", default="all")
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
+    args = ap.parse_args()
+    agent = build(resolve(args.agent))
+    by_scene = collections.defaultdict(list)
+    for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
+        by_scene[job.condition.key].append(replay(agent, job))
+    print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}")
+    print(f"| cell | SR | {' | '.join(CAUSES)} | collision | median rho - rho* when seen [cm] |")
+    print("|---|---|" + "---|" * (len(CAUSES) + 2))
+    for key, eps in by_scene.items():
+        causes = collections.Counter(e["cause"] for e in eps if e["cause"])
+        sr = np.mean([e["end"] == "max_steps" for e in eps])
+        offsets = np.concatenate([e["offsets"] for e in eps if e["offsets"]] or [[np.nan]])
+        print(f"| {key} | {sr:.2f} | " + " | ".join(str(causes[c]) for c in CAUSES)
+              + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

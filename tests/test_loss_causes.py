@@ -1,0 +1,41 @@
+"""scripts/loss_causes.py: the loss classification, and that its replay is the runner's episode."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from uc_evt_bench.runner.episode import make_env, run_episode
+from uc_evt_bench.runner.loading import build, resolve
+from uc_evt_bench.runner.protocols import make_jobs
+
+_spec = importlib.util.spec_from_file_location("loss_causes", Path(__file__).parents[1] / "scripts" / "loss_causes.py")
+loss_causes = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(loss_causes)
+
+
+@pytest.mark.parametrize("rho, theta, cause", [
+    (800.0, 10.0, "beyond 7.5 m"),
+    (750.0, 10.0, "hidden in view"),  # 750 cm is still in range
+    (300.0, -45.5, "out of the side"),
+    (800.0, 60.0, "out of the side"),  # both fail: the angle is named
+    (300.0, 45.0, "hidden in view"),
+])
+def test_a_loss_is_named_by_the_visibility_condition_that_fails(rho, theta, cause):
+    assert loss_causes.loss_cause(rho, theta) == cause
+
+
+def test_the_final_unseen_stretch_starts_after_the_last_seen_step():
+    assert loss_causes.final_unseen_start([True, True, False, True, False, False]) == 4
+    assert loss_causes.final_unseen_start([True, True]) == 2
+    assert loss_causes.final_unseen_start([False, False, False]) == 0
+
+
+@pytest.mark.parametrize("agent", ["random", "state-pid"])
+def test_the_replay_is_the_episode_the_runner_scores(agent):
+    job = make_jobs("main", "Suburb", 1, seed=1_000_003, env_kwargs=(("max_steps", 150),))[0]
+    record = run_episode(build(resolve(agent)), agent, make_env(job), job)
+    replayed = loss_causes.replay(build(resolve(agent)), job)
+    assert (replayed["end"], replayed["length"]) == (record["end_reason"], record["length"])
+    assert (replayed["cause"] is None) == (record["end_reason"] != "lost")
+    assert len(replayed["offsets"]) > 0
