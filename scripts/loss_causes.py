@@ -61,12 +61,13 @@ def replay(agent, job) -> dict:
         obs, _r, terminated, truncated, info = env.step(action)
         done = terminated or truncated
     rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
+    max_steps = int(env.unwrapped.max_steps)
     env.close()
     cause = None
     if info["end_reason"] == "lost":
         start = final_unseen_start([r[2] for r in rows])
         cause = loss_cause(rows[start][0], rows[start][1])
-    return {"end": info["end_reason"], "length": len(rows) - 1, "cause": cause,
+    return {"end": info["end_reason"], "length": len(rows) - 1, "success": len(rows) - 1 >= max_steps, "cause": cause,
             "offsets": [r[0] - r[3] for r in rows if r[2]]}
 
 
@@ -87,7 +88,7 @@ def main() -> None:
     print("|---|---|" + "---|" * (len(CAUSES) + 2))
     for key, eps in by_scene.items():
         causes = collections.Counter(e["cause"] for e in eps if e["cause"])
-        sr = np.mean([e["end"] == "max_steps" for e in eps])
+        sr = np.mean([e["success"] for e in eps])  # the runner's SR: the episode reached its horizon
         offsets = np.concatenate([e["offsets"] for e in eps if e["offsets"]] or [[np.nan]])
         print(f"| {key} | {sr:.2f} | " + " | ".join(str(causes[c]) for c in CAUSES)
               + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)

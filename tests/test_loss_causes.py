@@ -37,5 +37,6 @@ def test_the_replay_is_the_episode_the_runner_scores(agent):
     record = run_episode(build(resolve(agent)), agent, make_env(job), job)
     replayed = loss_causes.replay(build(resolve(agent)), job)
     assert (replayed["end"], replayed["length"]) == (record["end_reason"], record["length"])
+    assert replayed["success"] == (record["length"] >= record["max_steps"])
     assert (replayed["cause"] is None) == (record["end_reason"] != "lost")
     assert len(replayed["offsets"]) > 0
