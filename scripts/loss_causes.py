@@ -67,7 +67,8 @@ def replay(agent, job) -> dict:
     if info["end_reason"] == "lost":
         start = final_unseen_start([r[2] for r in rows])
         cause = loss_cause(rows[start][0], rows[start][1])
-    return {"end": info["end_reason"], "length": len(rows) - 1, "success": len(rows) - 1 >= max_steps, "cause": cause,
+    length = len(rows) - 1
+    return {"end": info["end_reason"], "length": length, "success": length >= max_steps, "cause": cause,
             "offsets": [r[0] - r[3] for r in rows if r[2]]}
 
 

@@ -61,9 +61,6 @@ def test_fast_path_equals_the_training_forward_pass(goal_input, mask_input):
 
 
 def test_the_target_only_input_keeps_the_targets_pixels_and_drops_every_other_category():
-    from uc_evt_bench.hievt.agap import config, inputs
-
-    assert config.MASK_INPUTS == inputs.MASK_INPUTS
     mask = np.zeros((64, 64, 3), np.uint8)
     mask[10:20, 30:34] = 255  # the target: 40 pixels
     mask[40:50, 0:64] = (120, 120, 120)  # a wall (grey 119): gone from the target-only plane

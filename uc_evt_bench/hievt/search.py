@@ -41,7 +41,10 @@ class ExitSearch:
         self.side, self.exited = 1.0, False
 
     def action(self, mask: np.ndarray) -> np.ndarray | None:
-        box = target_box(mask)
+        return self.action_for(target_box(mask))
+
+    def action_for(self, box) -> np.ndarray | None:
+        """:meth:`action` from the mask's target box (None: no target pixels)."""
         if box is not None:
             cx, _cy, w, _h = box
             self.side = 1.0 if cx >= 0.5 else -1.0  # positive action[1] turns right
@@ -84,10 +87,14 @@ class HiddenTargetSeek:
 
     def action(self, mask: np.ndarray, exited: bool) -> np.ndarray | None:
         """The reflex's action for this step, or None to leave it to the policy; then call :meth:`moved`."""
+        return self.action_for(mask, target_box(mask), exited)
+
+    def action_for(self, mask: np.ndarray, box, exited: bool) -> np.ndarray | None:
+        """:meth:`action` with the mask's target box already found (None: no target pixels)."""
         self._undo_a_blocked_move(mask)
-        box = target_box(mask)
         if box is not None:
-            rho_m, theta_deg = bbox_to_polar(box)[0] / 100, bbox_to_polar(box)[1]
+            rho_cm, theta_deg = bbox_to_polar(box)
+            rho_m = rho_cm / 100
             if self.seen:
                 rho_m = min(rho_m, math.hypot(*self.seen[-1]) + self.MAX_RECEDE_M * (self.since_seen + 1))
             t = math.radians(theta_deg)
@@ -128,9 +135,8 @@ class HiddenTargetSeek:
             self.stuck = 0
             return
         # An empty view (floor and sky) looks the same wherever the tracker is: no evidence either way.
-        structure = np.any(mask != 0, axis=-1).mean()
-        changed = np.any(mask != self._last_mask, axis=-1).mean()
-        if structure >= self.STRUCTURE_PIXELS and changed < self.STILL_PIXELS:
+        if (np.any(mask != self._last_mask, axis=-1).mean() < self.STILL_PIXELS
+                and np.any(mask != 0, axis=-1).mean() >= self.STRUCTURE_PIXELS):
             forward = self._last_forward
             self._shift(lambda p: (p[0] + forward, p[1]))
             self.stuck += 1
@@ -163,10 +169,11 @@ class SearchReflexes:
         self.hidden_seek.reset()
 
     def act(self, mask: np.ndarray, policy_action: np.ndarray) -> np.ndarray:
-        action = keep_in_range(policy_action, target_box(mask)) if self.range_guard else policy_action
+        box = target_box(mask)  # once a step, for all three (~85 µs each time)
+        action = keep_in_range(policy_action, box) if self.range_guard else policy_action
         # Both run every step: each keeps its own record of where the target was.
-        turn_to_exit = self.exit_search.action(mask)
-        seek = self.hidden_seek.action(mask, self.exit_search.exited)
+        turn_to_exit = self.exit_search.action_for(box)
+        seek = self.hidden_seek.action_for(mask, box, self.exit_search.exited)
         reflex = turn_to_exit if turn_to_exit is not None else seek
         action = action if reflex is None else reflex
         self.hidden_seek.moved(mask, action)

@@ -8,7 +8,7 @@ from typing import Any
 from uc_evt_bench.data import DEFAULT_DATASET_ID
 
 GOAL_INPUTS = ("image", "vector", "none")
-MASK_INPUTS = ("categories", "target")  # kept equal to uc_evt_bench.hievt.agap.inputs.MASK_INPUTS (tested)
+MASK_INPUTS = ("categories", "target")
 REWARDS = ("iou", "polar")
 
 

@@ -13,10 +13,7 @@ import numpy as np
 import torch
 
 GREY_WEIGHTS = (77, 150, 29)  # BT.601 luma in 1/256ths: white stays exactly 255
-TARGET_GREY = 255
-# What of the mask the network sees: every category ("categories", the grey plane as it is) or the target's
-# silhouette alone ("target": 1 on the target's pixels, 0 elsewhere).
-MASK_INPUTS = ("categories", "target")
+TARGET_GREY = 255  # the target's grey level; with mask_input "target" the plane is 1 there and 0 elsewhere
 
 
 def grey(mask: np.ndarray) -> np.ndarray:
