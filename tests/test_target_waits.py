@@ -85,3 +85,28 @@ def test_the_target_walks_no_faster_than_its_nominal_speed_while_its_follower_la
     # Without the field every walking step is at its segment's own speed, fast ones included.
     free = [(rho, f, v) for rho, f, v in _target_speeds(None, seed) if v > 0.0]
     assert any(f > 1.0 for _, f, _ in free) and all(v == pytest.approx(f) for _, f, v in free)
+
+
+def test_the_user_argument_gives_a_scene_the_other_split_s_people():
+    """``user="keeps-follower"`` is the unseen scenes' four fields, ``"walks-on"`` FlexibleRoom's."""
+    room = SceneSpec.load(SCENES_DIR / "flexible_room.json")
+    suburb = SceneSpec.load(SCENES_DIR / "suburb.json")
+    people = lambda s: (s.target_waits_s, s.target_lead_m, s.people_give_way_s, s.people_clearance_m)  # noqa: E731
+    assert people(room.with_user("keeps-follower")) == people(suburb) == (1.0, 2.5, 1.0, 0.3)
+    assert people(suburb.with_user("walks-on")) == people(room)
+    assert room.with_user(None) is room
+    with pytest.raises(ValueError, match="keeps-follower"):
+        UCEVTEnv("flexible_room", user="waits")
+
+
+def test_the_training_room_s_target_waits_with_the_keeps_follower_user():
+    env = UCEVTEnv("flexible_room", distractors=0, n_switches=0, target_speed_mps=1.0, user="keeps-follower")
+    env.reset(seed=3)
+    env.world.tracker.yaw += math.pi
+    walker, trace = env.world.target.walker, []
+    for _ in range(20):
+        env.step(STILL)
+        trace.append((walker.x, walker.y))
+    env.close()
+    moves = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(trace, trace[1:])]
+    assert all(m > 0.05 for m in moves[:9]) and all(m == 0.0 for m in moves[9:])

@@ -125,7 +125,10 @@ class UCEVTEnv(gym.Env):
     ``relative_share`` (chance that a switch is relative; default 0, the
     paper's protocol), ``distractors`` (None: the scene's count),
     ``target_speed_mps``, ``randomise`` (None: the scene's default),
-    ``layout_seed``, ``theta_max_deg``, ``max_steps``. Unknown arguments raise.
+    ``layout_seed``, ``theta_max_deg``, ``max_steps``, ``user`` (None: the
+    scene's people; "walks-on": FlexibleRoom's; "keeps-follower": the unseen
+    scenes' user and people, ``uc_evt_bench.world.scene.USER_MODELS``).
+    Unknown arguments raise.
 
     ## Registered ids
     ``UCEVT-FlexibleRoom-v0`` (train); ``UCEVT-Suburb-v0``, ``UCEVT-Supermarket-v0``,
@@ -150,9 +153,9 @@ class UCEVTEnv(gym.Env):
                  depth: bool = False, render_mode: str | None = None, instructions: str | Path | Sequence[dict] | None = None,
                  n_switches: int = 4, relative_share: float = 0.0, distractors: int | None = None,
                  target_speed_mps: float | None = None, randomise: bool | None = None, layout_seed: int = 0,
-                 theta_max_deg: float = rules.THETA_MAX_DEG, max_steps: int = 500):
+                 theta_max_deg: float = rules.THETA_MAX_DEG, max_steps: int = 500, user: str | None = None):
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        spec = scene if isinstance(scene, SceneSpec) else SceneSpec.load(SCENES_DIR / f"{scene}.json")
+        spec = (scene if isinstance(scene, SceneSpec) else SceneSpec.load(SCENES_DIR / f"{scene}.json")).with_user(user)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not (isinstance(obs_size, int) and 16 <= obs_size <= 1024):

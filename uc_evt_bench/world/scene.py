@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +34,15 @@ class FurnitureKind:
     category: str
     parts: tuple[tuple[float, ...], ...]
     rgb: tuple[tuple[float, float, float], ...] = ()  # colours to draw from; empty: the scene's object_rgb
+
+
+# How the target and the other people behave, as SceneSpec fields: "walks-on" is FlexibleRoom's (the paper's
+# target walks its route whatever the tracker does), "keeps-follower" the nine unseen scenes' user who waits for
+# and paces their follower. A training run may collect FlexibleRoom's data with either (docs/agap.md).
+USER_MODELS = {
+    "walks-on": {"people_clearance_m": 0.25, "target_waits_s": None, "target_lead_m": None, "people_give_way_s": None},
+    "keeps-follower": {"people_clearance_m": 0.3, "target_waits_s": 1.0, "target_lead_m": 2.5, "people_give_way_s": 1.0},
+}
 
 
 @dataclass(frozen=True)
@@ -73,6 +83,14 @@ class SceneSpec:
     people_give_way_s: float | None = None  # a person the tracker stands in the way of waits this long, then takes a
     # way that leads away from it (in a lane too narrow to pass, both would otherwise wait for good); None: they wait
     # the walk's give_up_s (2 s), then take any way
+
+    def with_user(self, user: str | None) -> "SceneSpec":
+        """This scene with the people's behaviour of ``USER_MODELS[user]`` (None: the scene's own)."""
+        if user is None:
+            return self
+        if user not in USER_MODELS:
+            raise ValueError(f"user must be None or one of {sorted(USER_MODELS)}, got {user!r}")
+        return dataclasses.replace(self, **USER_MODELS[user])
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":

@@ -50,6 +50,9 @@ class CQLConfig:
     # Not in the paper: weight of a behaviour-cloning term in the actor's loss, the squared distance from the
     # policy's mode to the teacher's action on the teacher's own steps (TD3+BC, Fujimoto & Gu 2021). 0: off.
     bc_weight: float = 0.0
+    # Not in the paper: each sequence's mask and goal planes shifted together by up to this many pixels
+    # (DrQ's random shift, ``augment.random_shift``). 0: off.
+    shift_px: int = 0
     init_alpha: float = 0.1  # initial entropy coefficient
     learn_alpha: bool = True  # tune alpha towards the target entropy -action_dim (SAC v2)
     # The reward learnt from (and regressed by the reward head): "iou" (equation 4, the paper's AGAP) or
@@ -59,6 +62,8 @@ class CQLConfig:
     def __post_init__(self):
         if not self.bc_weight >= 0.0:
             raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight!r}")
+        if not (isinstance(self.shift_px, int) and 0 <= self.shift_px < 16):
+            raise ValueError(f"shift_px must be an int in [0, 16) pixels, got {self.shift_px!r}")
         if self.reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
 

@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.data.dataset import datasets_root
+from uc_evt_bench.hievt.agap.augment import random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.evaluate import evaluate
@@ -67,7 +68,8 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     sums: dict[str, float] = {}
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
     for u in range(done + 1, cfg.updates + 1):
-        for k, v in algo.update(data.sample(rng, starts, cfg.cql.batch_size, cfg.cql.seq_len)).items():
+        batch = random_shift(data.sample(rng, starts, cfg.cql.batch_size, cfg.cql.seq_len), cfg.cql.shift_px)
+        for k, v in algo.update(batch).items():
             sums[k] = sums.get(k, 0.0) + v
         bar.update()
         evaluating = bool(cfg.eval_every) and u % cfg.eval_every == 0
