@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -90,7 +89,7 @@ class SceneSpec:
             return self
         if user not in USER_MODELS:
             raise ValueError(f"user must be None or one of {sorted(USER_MODELS)}, got {user!r}")
-        return dataclasses.replace(self, **USER_MODELS[user])
+        return replace(self, **USER_MODELS[user])
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":
