@@ -13,17 +13,18 @@ from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
 STILL = np.zeros(2, np.float32)
 
 
-def _room_env(seed, **fields):
-    """FlexibleRoom with scene ``fields`` replaced, the target alone at 1 m/s, after a seeded reset."""
+def _room_env(seed, user=None, **fields):
+    """FlexibleRoom with scene ``fields`` replaced (and the env's ``user``), the target alone at 1 m/s, after a
+    seeded reset."""
     spec = dataclasses.replace(SceneSpec.load(SCENES_DIR / "flexible_room.json"), **fields)
-    env = UCEVTEnv(spec, distractors=0, n_switches=0, target_speed_mps=1.0)
+    env = UCEVTEnv(spec, distractors=0, n_switches=0, target_speed_mps=1.0, user=user)
     env.reset(seed=seed)
     return env
 
 
-def _hidden_target_positions(target_waits_s, steps=30):
+def _hidden_target_positions(target_waits_s, steps=30, user=None):
     """Turn the tracker away from the target at reset, then stand still: the target's position per step."""
-    env = _room_env(3, target_waits_s=target_waits_s)
+    env = _room_env(3, user=user, target_waits_s=target_waits_s)
     world = env.world
     world.tracker.yaw += math.pi  # the target is now behind the tracker
     walker, out = world.target.walker, []
@@ -100,13 +101,6 @@ def test_the_user_argument_gives_a_scene_the_other_split_s_people():
 
 
 def test_the_training_room_s_target_waits_with_the_keeps_follower_user():
-    env = UCEVTEnv("flexible_room", distractors=0, n_switches=0, target_speed_mps=1.0, user="keeps-follower")
-    env.reset(seed=3)
-    env.world.tracker.yaw += math.pi
-    walker, trace = env.world.target.walker, []
-    for _ in range(20):
-        env.step(STILL)
-        trace.append((walker.x, walker.y))
-    env.close()
-    moves = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(trace, trace[1:])]
+    trace = _hidden_target_positions(None, user="keeps-follower")  # the user's 1 s replaces the field's None
+    moves = [math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(trace, trace[1:])]
     assert all(m > 0.05 for m in moves[:9]) and all(m == 0.0 for m in moves[9:])
