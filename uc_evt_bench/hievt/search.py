@@ -1,7 +1,7 @@
 """Reflexes over AGAP for what the mask alone does not tell it (``hievt-search``; not in the paper).
 
 AGAP sees only the mask, so once the target is out of it the policy has nothing to steer by but its LSTM's
-memory. Three reflexes, each measured on held-out seeds (docs/agap.md):
+memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
 
 - ``ExitSearch``: a target that left through a side of the image. Measured at 2.0 m/s, the shipped policy
   then turns at 0.6–0.9 of full rate and keeps driving forward, where the privileged teacher turns at full
@@ -12,6 +12,11 @@ memory. Three reflexes, each measured on held-out seeds (docs/agap.md):
 - ``keep_in_range``: never back away from a target farther than the farthest goal (600 cm). In the open
   scenes the shipped policy sometimes backs off a receding target until it is past the 750 cm visibility
   range; beyond every goal distance the right way is always forward.
+- ``WallSlide``: a tracker pressed square against an obstacle. The base slides along an obstacle met at up
+  to 75° off its face, not one met head-on, and the policy, which cannot tell a blocked view from a still
+  one, drives into it for good. Once three forward commands in a row left the view unchanged
+  (``uc_evt_bench.hievt.blocked``), the reflex drives on turning at full rate towards the target's side
+  for 1.5 s: the base turns 3° a step and starts to slide once 15° off the face.
 
 ``SearchReflexes`` chains them for the agent.
 """
@@ -24,6 +29,7 @@ import numpy as np
 
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
 from uc_evt_bench.geometry import bbox_to_polar
+from uc_evt_bench.hievt.blocked import unexplained_change
 from uc_evt_bench.task.goals import RHO_RANGE_CM
 from uc_evt_bench.world.camera import target_box
 
@@ -155,26 +161,78 @@ def keep_in_range(action: np.ndarray, box) -> np.ndarray:
     return action
 
 
+class WallSlide:
+    """``reset()`` per episode, then ``action_for(mask, box, side)`` each step and ``moved(mask, action)``."""
+
+    STILL = 0.002  # at most this share of the still structure changed beyond the turn: the base did not move
+    MIN_STRUCTURE = 0.05  # a view with less structure than this (floor and sky) says nothing either way
+    FORWARD = 0.3  # the commands that count: more than this forward
+    CONFIRM = 3  # still views in a row before sliding (a move towards distant structure may look still once)
+    SLIDE_STEPS = 15  # 1.5 s: 45° of turn
+
+    def __init__(self, hidden_only: bool = True):
+        self.hidden_only = hidden_only  # slide only while the target is out of the mask (measured: docs/agap.md)
+        self.reset()
+
+    def reset(self) -> None:
+        self._last_mask, self._last_action = None, None
+        self.still_views, self.sliding, self.side = 0, 0, 1.0
+
+    def action_for(self, mask: np.ndarray, box, side: float) -> np.ndarray | None:
+        """The slide's action (``side`` +1 turns right, -1 left), or None. ``box``: the mask's target box."""
+        if self._last_action is not None and self._last_action[0] > self.FORWARD:
+            turn_deg = float(self._last_action[1]) * ANGULAR_SCALE_DPS * DT_S
+            change, structure = unexplained_change(self._last_mask, mask, turn_deg)
+            self.still_views = self.still_views + 1 if structure >= self.MIN_STRUCTURE and change < self.STILL else 0
+        else:
+            self.still_views = 0
+        if self.sliding == 0 and self.still_views >= self.CONFIRM and not (self.hidden_only and box is not None):
+            self.sliding, self.side = self.SLIDE_STEPS, side
+        if self.sliding == 0:
+            return None
+        self.sliding -= 1
+        return np.array([1.0, self.side], dtype=np.float32)
+
+    def moved(self, mask: np.ndarray, action: np.ndarray) -> None:
+        self._last_mask, self._last_action = mask, action
+
+
 class SearchReflexes:
     """``reset()`` per episode, then ``act(mask, policy_action)`` each step: the action the tracker takes."""
 
     def __init__(self, exit_search: ExitSearch | None = None, hidden_seek: HiddenTargetSeek | None = None,
-                 range_guard: bool = True):
+                 range_guard: bool = True, wall_slide: WallSlide | bool = True):
         self.exit_search = exit_search or ExitSearch()
         self.hidden_seek = hidden_seek or HiddenTargetSeek()
         self.range_guard = range_guard
+        # True: the default slide; False: none
+        self.wall_slide = WallSlide() if wall_slide is True else wall_slide or None
 
     def reset(self) -> None:
         self.exit_search.reset()
         self.hidden_seek.reset()
+        if self.wall_slide is not None:
+            self.wall_slide.reset()
 
     def act(self, mask: np.ndarray, policy_action: np.ndarray) -> np.ndarray:
-        box = target_box(mask)  # once a step, for all three (~85 µs each time)
+        box = target_box(mask)  # once a step, for all four (~85 µs each time)
         action = keep_in_range(policy_action, box) if self.range_guard else policy_action
         # Both run every step: each keeps its own record of where the target was.
         turn_to_exit = self.exit_search.action_for(box)
         seek = self.hidden_seek.action_for(mask, box, self.exit_search.exited)
         reflex = turn_to_exit if turn_to_exit is not None else seek
+        if self.wall_slide is not None:
+            slide = self.wall_slide.action_for(mask, box, self._target_side(box))
+            reflex = slide if slide is not None else reflex
         action = action if reflex is None else reflex
         self.hidden_seek.moved(mask, action)
+        if self.wall_slide is not None:
+            self.wall_slide.moved(mask, action)
         return action
+
+    def _target_side(self, box) -> float:
+        """+1 (right) or -1: where a hidden target is being sought, else where it was last seen."""
+        waypoints = self.hidden_seek.waypoints
+        if box is None and waypoints:
+            return 1.0 if waypoints[0][1] >= 0 else -1.0
+        return self.exit_search.side

@@ -1,0 +1,95 @@
+"""``hievt-search``'s wall slide: three still views after forward commands, then 1.5 s of turning drive."""
+
+import numpy as np
+
+from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S
+from uc_evt_bench.hievt.blocked import turned_view
+from uc_evt_bench.hievt.search import SearchReflexes, WallSlide
+from uc_evt_bench.world.camera import target_box
+from uc_evt_bench.world.categories import PALETTE, WALL
+
+AHEAD = np.array([1.0, 0.0], np.float32)
+WALL_VIEW = np.zeros((64, 64, 3), np.uint8)
+WALL_VIEW[:, 20:44] = PALETTE[WALL]  # a wall face across the middle of the view
+
+
+def _shifted_wall(k: int) -> np.ndarray:
+    """The wall face grown by 2 columns a side per step: a tracker that is getting nearer."""
+    view = np.zeros_like(WALL_VIEW)
+    view[:, max(0, 20 - 2 * k):min(64, 44 + 2 * k)] = PALETTE[WALL]
+    return view
+
+
+def _turned(mask: np.ndarray, action: np.ndarray) -> np.ndarray:
+    """What a blocked tracker sees after ``action``: its view turned, nothing else (new edge pixels floor)."""
+    codes = turned_view(mask[..., 1], float(action[1]) * ANGULAR_SCALE_DPS * DT_S)
+    return np.where((codes == PALETTE[WALL, 1])[..., None], PALETTE[WALL], 0).astype(np.uint8)
+
+
+def _drive(slide: WallSlide, views, side=1.0, target=None):
+    """Forward commands whenever the slide leaves the step to the policy; the slide's actions."""
+    actions = []
+    for view in views:
+        action = slide.action_for(view, target, side)
+        actions.append(action)
+        slide.moved(view, AHEAD if action is None else action)
+    return actions
+
+
+def test_three_still_views_after_forward_commands_start_a_slide_towards_the_side():
+    slide = WallSlide()
+    actions = _drive(slide, [WALL_VIEW] * 20, side=-1.0)  # the target out of the mask
+    # the 1st view has no command before it; the 2nd, 3rd and 4th are still: the 4th starts the slide
+    assert all(a is None for a in actions[:3])
+    assert all(a is not None and a.tolist() == [1.0, -1.0] for a in actions[3:18])  # 15 steps
+    assert actions[18] is None  # the slide's own views are still too (it was blocked) ...
+    assert actions[19] is None  # ... but the count restarts, since the slide's steps are not the policy's
+
+
+def test_a_view_that_changes_never_starts_one():
+    assert all(a is None for a in _drive(WallSlide(), [_shifted_wall(k) for k in range(10)]))
+
+
+def test_a_still_view_of_floor_and_sky_says_nothing():
+    assert all(a is None for a in _drive(WallSlide(), [np.zeros_like(WALL_VIEW)] * 10))
+
+
+def test_standing_still_is_not_being_blocked():
+    slide = WallSlide()
+    for _ in range(10):
+        assert slide.action_for(WALL_VIEW, None, 1.0) is None
+        slide.moved(WALL_VIEW, np.zeros(2, np.float32))
+
+
+def test_by_default_a_visible_target_is_left_to_the_policy():
+    view = WALL_VIEW.copy()
+    view[30:40, 50:54] = 255  # the target, right of the wall
+    box = target_box(view)
+    assert all(a is None for a in _drive(WallSlide(), [view] * 10, target=box))
+    assert _drive(WallSlide(hidden_only=False), [view] * 10, target=box)[3] is not None
+
+
+def test_the_reflexes_slide_towards_the_side_the_target_was_last_seen_on():
+    reflexes = SearchReflexes()
+    seen = WALL_VIEW.copy()
+    seen[30:40, 14:18] = 255  # the target, 27° left (clear of the image's edge band), then behind the wall
+    reflexes.act(seen, AHEAD)
+    view, actions = WALL_VIEW, []
+    for _ in range(4):
+        actions.append(reflexes.act(view, AHEAD))
+        view = _turned(view, actions[-1])
+    # the hidden-target seek turns left at full rate and drives at half speed towards where it was seen
+    # (27° off); the blocked tracker's views only turn, and the third such view starts the slide, to the left
+    assert [a.tolist() for a in actions[:2]] == [[0.5, -1.0], [0.5, -1.0]]
+    assert actions[2].tolist() == actions[3].tolist() == [1.0, -1.0]
+
+
+def test_the_slide_can_be_left_out():
+    # no target ever seen, AGAP driving into a wall: the default slides from the 4th step, without it AGAP
+    # keeps its action
+    reflexes = SearchReflexes(wall_slide=False)
+    default = SearchReflexes()
+    with_slide = [default.act(WALL_VIEW, AHEAD).tolist() for _ in range(6)]
+    without = [reflexes.act(WALL_VIEW, AHEAD).tolist() for _ in range(6)]
+    assert with_slide == [[1.0, 0.0]] * 3 + [[1.0, 1.0]] * 3  # side +1: nothing seen, so the default
+    assert without == [[1.0, 0.0]] * 6

@@ -1,0 +1,52 @@
+"""Was the tracker's last forward command blocked? Read from the mask alone (``hievt-search``'s wall slide).
+
+The camera sits on the tracker's pivot, so a tracker that only turned sees its previous view warped by the
+rotation's homography K·R·K⁻¹, whatever the depth of each point. Where the still structure of the new view
+(obstacles, walls, vehicles; people walk, so they are left out) matches that warp, the base did not move.
+A view of distant structure changes little under a 10 cm move too, which is why a caller asks for several
+still views in a row (measured in docs/agap.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from uc_evt_bench.geometry import CAMERA_HFOV_DEG
+from uc_evt_bench.world import categories
+
+# The palette's green channel alone tells the six categories apart.
+_GREEN = categories.PALETTE[:, 1]
+if len(set(_GREEN.tolist())) != len(_GREEN):
+    raise ImportError("the mask palette's green channel no longer names each category")
+STRUCTURE = _GREEN[[categories.OBSTACLE, categories.WALL, categories.VEHICLE]]
+MOVERS = _GREEN[[categories.TARGET, categories.PERSON]]
+OUTSIDE = 1  # no category's code: pixels the turned view does not cover
+
+
+def turned_view(codes: np.ndarray, right_turn_deg: float) -> np.ndarray:
+    """``codes`` (square, one code per pixel) as the camera would see it after turning right by the angle."""
+    size = codes.shape[0]
+    focal = (size / 2) / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)
+    c = (size - 1) / 2
+    k = np.array([[focal, 0.0, c], [0.0, focal, c], [0.0, 0.0, 1.0]])
+    s, co = math.sin(math.radians(right_turn_deg)), math.cos(math.radians(right_turn_deg))
+    rotation = np.array([[co, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, co]])  # a point ahead moves to the left
+    homography = k @ rotation @ np.linalg.inv(k)
+    return cv2.warpPerspective(np.ascontiguousarray(codes), homography, (size, size), flags=cv2.INTER_NEAREST,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=OUTSIDE)
+
+
+def unexplained_change(previous_mask: np.ndarray, mask: np.ndarray, right_turn_deg: float) -> tuple[float, float]:
+    """(share of the still structure that changed beyond what the turn explains, that structure's share of the
+    view); (1.0, 0.0) when no structure is in view."""
+    predicted = turned_view(previous_mask[..., 1], right_turn_deg)
+    now = mask[..., 1]
+    still = ((np.isin(predicted, STRUCTURE) | np.isin(now, STRUCTURE))
+             & ~np.isin(predicted, MOVERS) & ~np.isin(now, MOVERS) & (predicted != OUTSIDE))
+    n = int(still.sum())
+    if n == 0:
+        return 1.0, 0.0
+    return float(np.count_nonzero(predicted[still] != now[still])) / n, n / still.size
