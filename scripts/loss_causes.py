@@ -8,8 +8,10 @@ results file of that run holds) and reads the ground truth the agent never sees.
 - ``out of the side``: more than 45° off the heading;
 - ``hidden in view``: within range and angle, but no target pixels (behind an obstacle or a person).
 
-It also reports the held distance: the median of rho - rho* [cm] over the steps where the target is visible.
-A positive value is a tracker that hangs back from the instruction's distance.
+Of the losses hidden in view it counts those where the tracker ended the final unseen stretch within
+``STILL_M`` of where the stretch began (pressed against an obstacle, or turning on the spot). It also reports
+the held distance: the median of rho - rho* [cm] over the steps where the target is visible. A positive value
+is a tracker that hangs back from the instruction's distance.
 
     python scripts/loss_causes.py --agent hievt --scenes Suburb,DesertRuins --episodes 10 --seed 7000000
 """
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import math
 
 import numpy as np
 
@@ -29,6 +32,7 @@ from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
 from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
 
 CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
+STILL_M = 0.2  # a tracker that got no farther than this over the final unseen stretch held still
 
 
 def loss_cause(rho_cm: float, theta_deg: float) -> str:
@@ -48,28 +52,37 @@ def final_unseen_start(visible: list[bool]) -> int:
     return k
 
 
+def held_still(positions: list[tuple[float, float]], start: int) -> bool:
+    """The tracker ended within ``STILL_M`` of where it was at step ``start``."""
+    return math.dist(positions[start], positions[-1]) <= STILL_M
+
+
 def replay(agent, job) -> dict:
     """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step."""
     env = make_env(job)
     privileged = is_privileged(agent)
     agent.reset(seed=job.seed)
     obs, info = env.reset(seed=job.seed)
-    rows, done = [], False
+    tracker = env.unwrapped.world.tracker
+    rows, positions, done = [], [], False
     while not done:
         rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
+        positions.append((tracker.x, tracker.y))
         action = agent.act(obs, info) if privileged else agent.act(obs)
         obs, _r, terminated, truncated, info = env.step(action)
         done = terminated or truncated
     rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
+    positions.append((tracker.x, tracker.y))
     max_steps = int(env.unwrapped.max_steps)
     env.close()
-    cause = None
+    cause, still = None, False
     if info["end_reason"] == "lost":
         start = final_unseen_start([r[2] for r in rows])
         cause = loss_cause(rows[start][0], rows[start][1])
+        still = cause == "hidden in view" and held_still(positions, start)
     length = len(rows) - 1
     return {"end": info["end_reason"], "length": length, "success": length >= max_steps, "cause": cause,
-            "offsets": [r[0] - r[3] for r in rows if r[2]]}
+            "hidden_still": still, "offsets": [r[0] - r[3] for r in rows if r[2]]}
 
 
 def main() -> None:
@@ -85,14 +98,14 @@ def main() -> None:
     for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
         by_scene[job.condition.key].append(replay(agent, job))
     print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}")
-    print(f"| cell | SR | {' | '.join(CAUSES)} | collision | median rho - rho* when seen [cm] |")
-    print("|---|---|" + "---|" * (len(CAUSES) + 2))
+    print(f"| cell | SR | {' | '.join(CAUSES)} | of them held still | collision | median rho - rho* when seen [cm] |")
+    print("|---|---|" + "---|" * (len(CAUSES) + 3))
     for key, eps in by_scene.items():
         causes = collections.Counter(e["cause"] for e in eps if e["cause"])
         sr = np.mean([e["success"] for e in eps])  # the runner's SR: the episode reached its horizon
         offsets = np.concatenate([e["offsets"] for e in eps if e["offsets"]] or [[np.nan]])
         print(f"| {key} | {sr:.2f} | " + " | ".join(str(causes[c]) for c in CAUSES)
-              + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)
+              + f" | {sum(e['hidden_still'] for e in eps)} | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)
 
 
 if __name__ == "__main__":

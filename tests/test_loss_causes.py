@@ -31,6 +31,13 @@ def test_the_final_unseen_stretch_starts_after_the_last_seen_step():
     assert loss_causes.final_unseen_start([False, False, False]) == 0
 
 
+def test_a_tracker_that_ended_within_20_cm_of_where_the_stretch_began_held_still():
+    positions = [(0.0, 0.0), (1.0, 0.0), (1.1, 0.1), (1.2, 0.1)]
+    assert not loss_causes.held_still(positions, 1)  # sqrt(0.2² + 0.1²) = 0.224 m
+    assert loss_causes.held_still(positions, 2)  # 0.1 m
+    assert loss_causes.held_still(positions, 3)  # a stretch of one step
+
+
 @pytest.mark.parametrize("agent", ["random", "state-pid"])
 def test_the_replay_is_the_episode_the_runner_scores(agent):
     job = make_jobs("main", "Suburb", 1, seed=1_000_003, env_kwargs=(("max_steps", 150),))[0]
@@ -39,4 +46,5 @@ def test_the_replay_is_the_episode_the_runner_scores(agent):
     assert (replayed["end"], replayed["length"]) == (record["end_reason"], record["length"])
     assert replayed["success"] == (record["length"] >= record["max_steps"])
     assert (replayed["cause"] is None) == (record["end_reason"] != "lost")
+    assert not replayed["hidden_still"] or replayed["cause"] == "hidden in view"
     assert len(replayed["offsets"]) > 0
