@@ -9,6 +9,7 @@ still views in a row (measured in docs/agap.md).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import cv2
@@ -24,17 +25,26 @@ if len(set(_GREEN.tolist())) != len(_GREEN):
 STRUCTURE = _GREEN[[categories.OBSTACLE, categories.WALL, categories.VEHICLE]]
 MOVERS = _GREEN[[categories.TARGET, categories.PERSON]]
 OUTSIDE = 1  # no category's code: pixels the turned view does not cover
+# Lookup tables from a code to "is structure" / "is a mover or outside": a table lookup is ~10x np.isin.
+_IS_STRUCTURE = np.isin(np.arange(256), STRUCTURE)
+_IS_LEFT_OUT = np.isin(np.arange(256), [*MOVERS, OUTSIDE])
+
+
+@functools.lru_cache(maxsize=4)
+def _intrinsics(size: int) -> tuple[np.ndarray, np.ndarray]:
+    focal = (size / 2) / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)
+    c = (size - 1) / 2
+    k = np.array([[focal, 0.0, c], [0.0, focal, c], [0.0, 0.0, 1.0]])
+    return k, np.linalg.inv(k)
 
 
 def turned_view(codes: np.ndarray, right_turn_deg: float) -> np.ndarray:
     """``codes`` (square, one code per pixel) as the camera would see it after turning right by the angle."""
     size = codes.shape[0]
-    focal = (size / 2) / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)
-    c = (size - 1) / 2
-    k = np.array([[focal, 0.0, c], [0.0, focal, c], [0.0, 0.0, 1.0]])
+    k, k_inv = _intrinsics(size)
     s, co = math.sin(math.radians(right_turn_deg)), math.cos(math.radians(right_turn_deg))
     rotation = np.array([[co, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, co]])  # a point ahead moves to the left
-    homography = k @ rotation @ np.linalg.inv(k)
+    homography = k @ rotation @ k_inv
     return cv2.warpPerspective(np.ascontiguousarray(codes), homography, (size, size), flags=cv2.INTER_NEAREST,
                                borderMode=cv2.BORDER_CONSTANT, borderValue=OUTSIDE)
 
@@ -44,8 +54,7 @@ def unexplained_change(previous_mask: np.ndarray, mask: np.ndarray, right_turn_d
     view); (1.0, 0.0) when no structure is in view."""
     predicted = turned_view(previous_mask[..., 1], right_turn_deg)
     now = mask[..., 1]
-    still = ((np.isin(predicted, STRUCTURE) | np.isin(now, STRUCTURE))
-             & ~np.isin(predicted, MOVERS) & ~np.isin(now, MOVERS) & (predicted != OUTSIDE))
+    still = (_IS_STRUCTURE[predicted] | _IS_STRUCTURE[now]) & ~_IS_LEFT_OUT[predicted] & ~_IS_LEFT_OUT[now]
     n = int(still.sum())
     if n == 0:
         return 1.0, 0.0
