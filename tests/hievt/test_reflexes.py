@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from uc_evt_bench.geometry import bbox_to_polar, polar_to_bbox
+from uc_evt_bench.hievt.blocked import turned_view
 from uc_evt_bench.hievt.search import HiddenTargetSeek, SearchReflexes, keep_in_range
 from uc_evt_bench.world.camera import target_box
+from uc_evt_bench.world.categories import PALETTE, WALL
 
 EMPTY = np.zeros((64, 64, 3), np.uint8)
 STILL = np.zeros(2, np.float32)
@@ -89,3 +91,23 @@ def test_a_target_that_left_through_a_side_is_the_exit_searchs():
     reflexes.reset()
     reflexes.act(_target(30), policy)
     assert not np.array_equal(reflexes.act(EMPTY, policy), policy)  # hidden mid-image: walked to
+
+
+def test_a_forward_move_that_only_turned_the_view_was_blocked_too():
+    wall = EMPTY.copy()
+    wall[:, 20:44] = PALETTE[WALL]
+    seek = HiddenTargetSeek()
+    seek.action(_target(50, base=wall), exited=False)
+    seek.moved(_target(50, base=wall), STILL)
+    view = wall
+    assert seek.action(view, exited=False) is not None
+    before = seek.waypoints[0]
+    turn = np.array([1.0, 1.0], np.float32)  # forward, turning right 3°
+    seek.moved(view, turn)
+    codes = turned_view(view[..., 1], 3.0)
+    view = np.where((codes == PALETTE[WALL, 1])[..., None], PALETTE[WALL], 0).astype(np.uint8)
+    seek.action(view, exited=False)  # the view only turned: the 10 cm were not driven, the 3° were
+    c, s = math.cos(math.radians(3.0)), math.sin(math.radians(3.0))
+    expected = (c * before[0] + s * before[1], -s * before[0] + c * before[1])
+    np.testing.assert_allclose(seek.waypoints[0], expected, atol=1e-9)
+    assert seek.stuck == 1

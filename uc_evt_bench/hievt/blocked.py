@@ -25,6 +25,8 @@ if len(set(_GREEN.tolist())) != len(_GREEN):
 STRUCTURE = _GREEN[[categories.OBSTACLE, categories.WALL, categories.VEHICLE]]
 MOVERS = _GREEN[[categories.TARGET, categories.PERSON]]
 OUTSIDE = 1  # no category's code: pixels the turned view does not cover
+STILL = 0.002  # at most this share of the still structure changed beyond the turn: the base did not move
+MIN_STRUCTURE = 0.05  # a view with less structure than this (floor and sky) says nothing either way
 # Lookup tables from a code to "is structure" / "is a mover or outside": a table lookup is ~10x np.isin.
 _IS_STRUCTURE = np.isin(np.arange(256), STRUCTURE)
 _IS_LEFT_OUT = np.isin(np.arange(256), [*MOVERS, OUTSIDE])
@@ -59,3 +61,10 @@ def unexplained_change(previous_mask: np.ndarray, mask: np.ndarray, right_turn_d
     if n == 0:
         return 1.0, 0.0
     return float(np.count_nonzero(predicted[still] != now[still])) / n, n / still.size
+
+
+def looks_blocked(previous_mask: np.ndarray, mask: np.ndarray, right_turn_deg: float) -> bool:
+    """The view after a forward command is the previous one turned, up to ``STILL``, with enough structure in
+    view to tell (on a single step this also flags some moves towards distant structure)."""
+    change, structure = unexplained_change(previous_mask, mask, right_turn_deg)
+    return structure >= MIN_STRUCTURE and change < STILL

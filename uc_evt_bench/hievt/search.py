@@ -29,7 +29,7 @@ import numpy as np
 
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
 from uc_evt_bench.geometry import bbox_to_polar
-from uc_evt_bench.hievt.blocked import unexplained_change
+from uc_evt_bench.hievt.blocked import looks_blocked
 from uc_evt_bench.task.goals import RHO_RANGE_CM
 from uc_evt_bench.world.camera import target_box
 
@@ -89,7 +89,7 @@ class HiddenTargetSeek:
     def reset(self) -> None:
         self.seen: list[tuple[float, float]] = []  # the target's last positions, tracker frame (x forward, y right) [m]
         self.hidden, self.since_seen, self.stuck, self.waypoints = 0, 0, 0, []
-        self._last_mask, self._last_forward = None, 0.0
+        self._last_mask, self._last_forward, self._last_turn_deg = None, 0.0, 0.0
 
     def action(self, mask: np.ndarray, exited: bool) -> np.ndarray | None:
         """The reflex's action for this step, or None to leave it to the policy; then call :meth:`moved`."""
@@ -133,16 +133,18 @@ class HiddenTargetSeek:
         turn = math.radians(float(np.clip(action[1], -1, 1)) * ANGULAR_SCALE_DPS * DT_S)  # positive: right
         c, s = math.cos(turn), math.sin(turn)
         self._shift(lambda p: (c * p[0] + s * p[1] - forward, -s * p[0] + c * p[1]))
-        self._last_mask, self._last_forward = mask, forward
+        self._last_mask, self._last_forward, self._last_turn_deg = mask, forward, math.degrees(turn)
 
     def _undo_a_blocked_move(self, mask: np.ndarray) -> None:
-        """A forward command that left the view unchanged was blocked (the tracker turned but did not move)."""
+        """A forward command that left the view unchanged, or only turned it, was blocked (the tracker turned but
+        did not move)."""
         if self._last_mask is None or self._last_forward <= 0:
             self.stuck = 0
             return
         # An empty view (floor and sky) looks the same wherever the tracker is: no evidence either way.
-        if (np.any(mask != self._last_mask, axis=-1).mean() < self.STILL_PIXELS
-                and np.any(mask != 0, axis=-1).mean() >= self.STRUCTURE_PIXELS):
+        unchanged = (np.any(mask != self._last_mask, axis=-1).mean() < self.STILL_PIXELS
+                     and np.any(mask != 0, axis=-1).mean() >= self.STRUCTURE_PIXELS)
+        if unchanged or looks_blocked(self._last_mask, mask, self._last_turn_deg):
             forward = self._last_forward
             self._shift(lambda p: (p[0] + forward, p[1]))
             self.stuck += 1
@@ -164,8 +166,6 @@ def keep_in_range(action: np.ndarray, box) -> np.ndarray:
 class WallSlide:
     """``reset()`` per episode, then ``action_for(mask, box, side)`` each step and ``moved(mask, action)``."""
 
-    STILL = 0.002  # at most this share of the still structure changed beyond the turn: the base did not move
-    MIN_STRUCTURE = 0.05  # a view with less structure than this (floor and sky) says nothing either way
     FORWARD = 0.3  # the commands that count: more than this forward
     CONFIRM = 3  # still views in a row before sliding (a move towards distant structure may look still once)
     SLIDE_STEPS = 15  # 1.5 s: 45° of turn
@@ -182,8 +182,7 @@ class WallSlide:
         """The slide's action (``side`` +1 turns right, -1 left), or None. ``box``: the mask's target box."""
         if self._last_action is not None and self._last_action[0] > self.FORWARD:
             turn_deg = float(self._last_action[1]) * ANGULAR_SCALE_DPS * DT_S
-            change, structure = unexplained_change(self._last_mask, mask, turn_deg)
-            self.still_views = self.still_views + 1 if structure >= self.MIN_STRUCTURE and change < self.STILL else 0
+            self.still_views = self.still_views + 1 if looks_blocked(self._last_mask, mask, turn_deg) else 0
         else:
             self.still_views = 0
         if self.sliding == 0 and self.still_views >= self.CONFIRM and not (self.hidden_only and box is not None):
