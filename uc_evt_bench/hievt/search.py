@@ -14,9 +14,10 @@ memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
   range; beyond every goal distance the right way is always forward.
 - ``WallSlide``: a tracker pressed square against an obstacle. The base slides along an obstacle met at up
   to 75° off its face, not one met head-on, and the policy, which cannot tell a blocked view from a still
-  one, drives into it for good. Once three forward commands in a row left the view unchanged
-  (``uc_evt_bench.hievt.blocked``), the reflex drives on turning at full rate towards the target's side
-  for 1.5 s: the base turns 3° a step and starts to slide once 15° off the face.
+  one, drives into it for good. Once three forward commands in a row left the view unchanged beyond what
+  the turn explains (``uc_evt_bench.hievt.blocked``) while the target is out of the mask, the reflex drives
+  on turning at full rate towards the target's side for 1.5 s: the base turns 3° a step and starts to
+  slide once 15° off the face. (Overriding the policy while it sees the target cost FlexibleRoom episodes.)
 
 ``SearchReflexes`` chains them for the agent.
 """
