@@ -66,5 +66,17 @@ def unexplained_change(previous_mask: np.ndarray, mask: np.ndarray, right_turn_d
 def looks_blocked(previous_mask: np.ndarray, mask: np.ndarray, right_turn_deg: float) -> bool:
     """The view after a forward command is the previous one turned, up to ``STILL``, with enough structure in
     view to tell (on a single step this also flags some moves towards distant structure)."""
-    change, structure = unexplained_change(previous_mask, mask, right_turn_deg)
-    return structure >= MIN_STRUCTURE and change < STILL
+    global _last_question, _last_answer
+    question = _last_question
+    # hievt-search's seek and slide ask the same question each step: answer the repeat from memory. The
+    # arrays are held, not just their ids, so an id cannot be reused while remembered.
+    if (question is None or question[0] is not previous_mask or question[1] is not mask
+            or question[2] != right_turn_deg):
+        change, structure = unexplained_change(previous_mask, mask, right_turn_deg)
+        _last_question = (previous_mask, mask, right_turn_deg)
+        _last_answer = structure >= MIN_STRUCTURE and change < STILL
+    return _last_answer
+
+
+_last_question: tuple | None = None
+_last_answer = False

@@ -35,6 +35,11 @@ from uc_evt_bench.task.goals import RHO_RANGE_CM
 from uc_evt_bench.world.camera import target_box
 
 
+def turn_command_deg(action: np.ndarray) -> float:
+    """How far ``action`` turns the tracker in one step [deg, positive right]."""
+    return float(np.clip(action[1], -1, 1)) * ANGULAR_SCALE_DPS * DT_S
+
+
 class ExitSearch:
     """``reset()`` per episode, then ``action(mask)`` each step: the reflex's action, or None to let AGAP act."""
 
@@ -131,10 +136,11 @@ class HiddenTargetSeek:
         """Dead reckoning: the tracker turned, then drove, by ``action`` from ``mask``'s view; move every kept
         point the opposite way."""
         forward = float(np.clip(action[0], -1, 1)) * LINEAR_SCALE_MPS * DT_S
-        turn = math.radians(float(np.clip(action[1], -1, 1)) * ANGULAR_SCALE_DPS * DT_S)  # positive: right
+        turn = math.radians(turn_command_deg(action))  # positive: right
         c, s = math.cos(turn), math.sin(turn)
         self._shift(lambda p: (c * p[0] + s * p[1] - forward, -s * p[0] + c * p[1]))
-        self._last_mask, self._last_forward, self._last_turn_deg = mask, forward, math.degrees(turn)
+        self._last_mask, self._last_forward = mask, forward
+        self._last_turn_deg = turn_command_deg(action)
 
     def _undo_a_blocked_move(self, mask: np.ndarray) -> None:
         """A forward command that left the view unchanged, or only turned it, was blocked (the tracker turned but
@@ -182,8 +188,8 @@ class WallSlide:
     def action_for(self, mask: np.ndarray, box, side: float) -> np.ndarray | None:
         """The slide's action (``side`` +1 turns right, -1 left), or None. ``box``: the mask's target box."""
         if self._last_action is not None and self._last_action[0] > self.FORWARD:
-            turn_deg = float(self._last_action[1]) * ANGULAR_SCALE_DPS * DT_S
-            self.still_views = self.still_views + 1 if looks_blocked(self._last_mask, mask, turn_deg) else 0
+            blocked = looks_blocked(self._last_mask, mask, turn_command_deg(self._last_action))
+            self.still_views = self.still_views + 1 if blocked else 0
         else:
             self.still_views = 0
         if self.sliding == 0 and self.still_views >= self.CONFIRM and not (self.hidden_only and box is not None):
