@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from uc_evt_bench.hievt.blocked import OUTSIDE, turned_view, unexplained_change
+from uc_evt_bench.hievt.blocked import OUTSIDE, looks_blocked, turned_view, unexplained_change
 from uc_evt_bench.world.categories import OBSTACLE, PALETTE
 
 STRUCTURE_CODE = PALETTE[OBSTACLE, 1]
@@ -75,3 +75,14 @@ def test_a_turn_on_the_spot_is_mostly_explained_by_the_rotation(make_env):
         ignored += unexplained_change(previous, obs["mask"], 0.0)[0]
     # what remains is the nearest-pixel sampling at the edges of the structure (0.20 against 0.63 measured)
     assert explained < 0.4 * ignored
+
+
+def test_a_remembered_answer_is_given_only_to_the_same_question():
+    wall = np.zeros((64, 64, 3), np.uint8)
+    wall[:, 20:44] = PALETTE[OBSTACLE]
+    nearer = np.zeros_like(wall)
+    nearer[:, 16:48] = PALETTE[OBSTACLE]
+    assert looks_blocked(wall, wall.copy(), 0.0)
+    assert not looks_blocked(wall, nearer, 0.0)  # a new mask: asked afresh
+    assert looks_blocked(wall, wall, 0.0)
+    assert not looks_blocked(wall, wall, 3.0)  # the same masks, another turn: a 3° turn would have moved the wall
