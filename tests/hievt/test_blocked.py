@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from uc_evt_bench.hievt.blocked import OUTSIDE, looks_blocked, turned_view, unexplained_change
+from uc_evt_bench.hievt.blocked import OUTSIDE, BlockedMoveTest, turned_view, unexplained_change
 from uc_evt_bench.world.categories import OBSTACLE, PALETTE
 
 STRUCTURE_CODE = PALETTE[OBSTACLE, 1]
@@ -82,6 +82,7 @@ def test_a_remembered_answer_is_given_only_to_the_same_question():
     wall[:, 20:44] = PALETTE[OBSTACLE]
     nearer = np.zeros_like(wall)
     nearer[:, 16:48] = PALETTE[OBSTACLE]
+    looks_blocked = BlockedMoveTest()  # looks_blocked with a memory of its last question
     assert looks_blocked(wall, wall.copy(), 0.0)
     assert not looks_blocked(wall, nearer, 0.0)  # a new mask: asked afresh
     assert looks_blocked(wall, wall, 0.0)

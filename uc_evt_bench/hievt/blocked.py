@@ -66,17 +66,22 @@ def unexplained_change(previous_mask: np.ndarray, mask: np.ndarray, right_turn_d
 def looks_blocked(previous_mask: np.ndarray, mask: np.ndarray, right_turn_deg: float) -> bool:
     """The view after a forward command is the previous one turned, up to ``STILL``, with enough structure in
     view to tell (on a single step this also flags some moves towards distant structure)."""
-    global _last_question, _last_answer
-    question = _last_question
-    # hievt-search's seek and slide ask the same question each step: answer the repeat from memory. The
-    # arrays are held, not just their ids, so an id cannot be reused while remembered.
-    if (question is None or question[0] is not previous_mask or question[1] is not mask
-            or question[2] != right_turn_deg):
-        change, structure = unexplained_change(previous_mask, mask, right_turn_deg)
-        _last_question = (previous_mask, mask, right_turn_deg)
-        _last_answer = structure >= MIN_STRUCTURE and change < STILL
-    return _last_answer
+    change, structure = unexplained_change(previous_mask, mask, right_turn_deg)
+    return structure >= MIN_STRUCTURE and change < STILL
 
 
-_last_question: tuple | None = None
-_last_answer = False
+class BlockedMoveTest:
+    """:func:`looks_blocked`, answering a repeat of its last question from memory: ``hievt-search``'s seek
+    and slide share one and ask it the same question each step. The arrays are held, not just their ids, so
+    an id cannot be reused while remembered."""
+
+    def __init__(self):
+        self._question: tuple | None = None
+        self._answer = False
+
+    def __call__(self, previous_mask: np.ndarray, mask: np.ndarray, right_turn_deg: float) -> bool:
+        q = self._question
+        if q is None or q[0] is not previous_mask or q[1] is not mask or q[2] != right_turn_deg:
+            self._question = (previous_mask, mask, right_turn_deg)
+            self._answer = looks_blocked(previous_mask, mask, right_turn_deg)
+        return self._answer

@@ -30,7 +30,7 @@ import numpy as np
 
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
 from uc_evt_bench.geometry import bbox_to_polar
-from uc_evt_bench.hievt.blocked import looks_blocked
+from uc_evt_bench.hievt.blocked import BlockedMoveTest
 from uc_evt_bench.task.goals import RHO_RANGE_CM
 from uc_evt_bench.world.camera import target_box
 
@@ -89,7 +89,8 @@ class HiddenTargetSeek:
     STRUCTURE_PIXELS = 0.05  # ... if at least this share of the view is not floor or sky
     STUCK_STEPS = 3
 
-    def __init__(self):
+    def __init__(self, blocked_test: BlockedMoveTest | None = None):
+        self._looks_blocked = blocked_test or BlockedMoveTest()
         self.reset()
 
     def reset(self) -> None:
@@ -151,7 +152,7 @@ class HiddenTargetSeek:
         # An empty view (floor and sky) looks the same wherever the tracker is: no evidence either way.
         unchanged = (np.any(mask != self._last_mask, axis=-1).mean() < self.STILL_PIXELS
                      and np.any(mask != 0, axis=-1).mean() >= self.STRUCTURE_PIXELS)
-        if unchanged or looks_blocked(self._last_mask, mask, self._last_turn_deg):
+        if unchanged or self._looks_blocked(self._last_mask, mask, self._last_turn_deg):
             forward = self._last_forward
             self._shift(lambda p: (p[0] + forward, p[1]))
             self.stuck += 1
@@ -177,8 +178,9 @@ class WallSlide:
     CONFIRM = 3  # still views in a row before sliding (a move towards distant structure may look still once)
     SLIDE_STEPS = 15  # 1.5 s: 45° of turn
 
-    def __init__(self, hidden_only: bool = True):
+    def __init__(self, hidden_only: bool = True, blocked_test: BlockedMoveTest | None = None):
         self.hidden_only = hidden_only  # slide only while the target is out of the mask (measured: docs/agap.md)
+        self._looks_blocked = blocked_test or BlockedMoveTest()
         self.reset()
 
     def reset(self) -> None:
@@ -188,7 +190,7 @@ class WallSlide:
     def action_for(self, mask: np.ndarray, box, side: float) -> np.ndarray | None:
         """The slide's action (``side`` +1 turns right, -1 left), or None. ``box``: the mask's target box."""
         if self._last_action is not None and self._last_action[0] > self.FORWARD:
-            blocked = looks_blocked(self._last_mask, mask, turn_command_deg(self._last_action))
+            blocked = self._looks_blocked(self._last_mask, mask, turn_command_deg(self._last_action))
             self.still_views = self.still_views + 1 if blocked else 0
         else:
             self.still_views = 0
@@ -208,11 +210,12 @@ class SearchReflexes:
 
     def __init__(self, exit_search: ExitSearch | None = None, hidden_seek: HiddenTargetSeek | None = None,
                  range_guard: bool = True, wall_slide: WallSlide | bool = True):
+        shared = BlockedMoveTest()  # the seek and the slide ask it the same question each step
         self.exit_search = exit_search or ExitSearch()
-        self.hidden_seek = hidden_seek or HiddenTargetSeek()
+        self.hidden_seek = hidden_seek or HiddenTargetSeek(shared)
         self.range_guard = range_guard
         # True: the default slide; False: none
-        self.wall_slide = WallSlide() if wall_slide is True else wall_slide or None
+        self.wall_slide = WallSlide(blocked_test=shared) if wall_slide is True else wall_slide or None
 
     def reset(self) -> None:
         self.exit_search.reset()
