@@ -2,9 +2,8 @@
 
 import numpy as np
 
-from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S
 from uc_evt_bench.hievt.blocked import turned_view
-from uc_evt_bench.hievt.search import SearchReflexes, WallSlide
+from uc_evt_bench.hievt.search import SearchReflexes, WallSlide, turn_command_deg
 from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.world.categories import PALETTE, WALL
 
@@ -22,7 +21,7 @@ def _shifted_wall(k: int) -> np.ndarray:
 
 def _turned(mask: np.ndarray, action: np.ndarray) -> np.ndarray:
     """What a blocked tracker sees after ``action``: its view turned, nothing else (new edge pixels floor)."""
-    codes = turned_view(mask[..., 1], float(action[1]) * ANGULAR_SCALE_DPS * DT_S)
+    codes = turned_view(mask[..., 1], turn_command_deg(action))
     return np.where((codes == PALETTE[WALL, 1])[..., None], PALETTE[WALL], 0).astype(np.uint8)
 
 
@@ -42,8 +41,10 @@ def test_three_still_views_after_forward_commands_start_a_slide_towards_the_side
     # the 1st view has no command before it; the 2nd, 3rd and 4th are still: the 4th starts the slide
     assert all(a is None for a in actions[:3])
     assert all(a is not None and a.tolist() == [1.0, -1.0] for a in actions[3:18])  # 15 steps
-    assert actions[18] is None  # the slide's own views are still too (it was blocked) ...
-    assert actions[19] is None  # ... but the count restarts, since the slide's steps are not the policy's
+    # the slide turns 3° a step, and these views do not turn with it: not a blocked view, so the count
+    # restarts after the slide, and one still view is not three
+    assert actions[18] is None
+    assert actions[19] is None
 
 
 def test_a_view_that_changes_never_starts_one():
