@@ -87,7 +87,7 @@ def test_a_target_that_left_through_a_side_is_the_exit_searchs():
     reflexes = SearchReflexes()
     policy = np.array([0.5, 0.0], np.float32)
     np.testing.assert_array_equal(reflexes.act(_target(58), policy), policy)  # seen at the right edge
-    np.testing.assert_array_equal(reflexes.act(EMPTY, policy), [0.0, 1.0])  # turn right on the spot
+    np.testing.assert_array_equal(reflexes.act(EMPTY, policy), [-1.0, 1.0])  # back away turning right
     reflexes.reset()
     reflexes.act(_target(30), policy)
     assert not np.array_equal(reflexes.act(EMPTY, policy), policy)  # hidden mid-image: walked to

@@ -5,8 +5,10 @@ memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
 
 - ``ExitSearch``: a target that left through a side of the image. Measured at 2.0 m/s, the shipped policy
   then turns at 0.6–0.9 of full rate and keeps driving forward, where the privileged teacher turns at full
-  rate. The reflex stops and turns at full rate towards that side until the target is back in the mask
-  (turning while the policy drives on gained nothing).
+  rate. The reflex turns at full rate towards that side until the target is back in the mask, backing away
+  for the first 1.5 s (turning while the policy drives on gained nothing). A target that leaves close by
+  goes round the tracker faster than it can turn (a 1 m/s walker 1.3 m off sweeps 44°/s, the tracker turns
+  30°/s); backing at 1 m/s swings a bearing of 45° back by a further 31°/s at that range.
 - ``HiddenTargetSeek``: a target hidden mid-image, behind an obstacle or a person. In the unseen scenes it
   waits there, just past the edge of what hid it; the reflex walks to where it was last seen and on.
 - ``keep_in_range``: never back away from a target farther than the farthest goal (600 cm). In the open
@@ -41,16 +43,24 @@ def turn_command_deg(action: np.ndarray) -> float:
 
 
 class ExitSearch:
-    """``reset()`` per episode, then ``action(mask)`` each step: the reflex's action, or None to let AGAP act."""
+    """``reset()`` per episode, then ``action(mask)`` each step: the reflex's action, or None to let AGAP act.
 
-    def __init__(self, edge: float = 0.15):
+    It backs away on every exit, not only close ones: the box gives no usable distance then (a sliver at the
+    side; up close, cut by the top and bottom of the image too). Backing on exits judged close from the last
+    uncut box won 2 of 8 FlexibleRoom losses on held-out seeds, backing on all of them 4 (docs/agap.md).
+    Backing 1.0, 1.5 or 2.0 s did equally there; 1.5 s won one more speed-protocol episode than 1.0 s.
+    """
+
+    def __init__(self, edge: float = 0.15, back_steps: int = 15):
         if not 0.0 < edge < 0.5:
             raise ValueError(f"edge must be a fraction of the image width in (0, 0.5), got {edge!r}")
-        self.edge = edge
+        if isinstance(back_steps, bool) or not isinstance(back_steps, int) or back_steps < 0:
+            raise ValueError(f"back_steps must be a whole number of steps >= 0, got {back_steps!r}")
+        self.edge, self.back_steps = edge, back_steps
         self.reset()
 
     def reset(self) -> None:
-        self.side, self.exited = 1.0, False
+        self.side, self.exited, self.backing = 1.0, False, 0
 
     def action(self, mask: np.ndarray) -> np.ndarray | None:
         return self.action_for(target_box(mask))
@@ -61,9 +71,13 @@ class ExitSearch:
             cx, _cy, w, _h = box
             self.side = 1.0 if cx >= 0.5 else -1.0  # positive action[1] turns right
             self.exited = cx - w / 2 < self.edge or cx + w / 2 > 1.0 - self.edge
+            self.backing = self.back_steps if self.exited else 0
             return None
         if not self.exited:
             return None
+        if self.backing > 0:
+            self.backing -= 1
+            return np.array([-1.0, self.side], dtype=np.float32)
         return np.array([0.0, self.side], dtype=np.float32)
 
 
