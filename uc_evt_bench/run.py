@@ -6,7 +6,9 @@ See docs/runner.md for the agent protocol, the protocols and the results file.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 import traceback
 from pathlib import Path
 
@@ -45,8 +47,27 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, a job scheduler), handled as an interrupt: without it the process dies at once and its pool's
+    workers live on, playing episodes nobody will store and slowing whatever runs next."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    if threading.current_thread() is not threading.main_thread():  # signal handlers can only be set there
+        return _main(args)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _main(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(args: argparse.Namespace) -> int:
     try:
         cfg = RunConfig(agent=args.agent, protocol=args.protocol, scenes=args.scenes, episodes=args.episodes,
                         seed=args.seed, env_kwargs=parse_env_kwargs(args.env_kwargs),
@@ -64,10 +85,10 @@ def main(argv: list[str] | None = None) -> int:
         traceback.print_exc()
         print(f"Finished episodes are kept in {args.out}; rerun the same command to resume.", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"\ninterrupted; finished episodes are kept in {args.out}; rerun the same command to resume.",
-              file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; finished episodes are kept in "
+              f"{args.out}; rerun the same command to resume.", file=sys.stderr)
+        return 143 if isinstance(e, Terminated) else 130
     if not args.quiet:
         print(format_table(doc))
     print(f"results: {args.out}", file=sys.stderr)

@@ -4,6 +4,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -77,12 +78,40 @@ def _run_until_interrupted(out, tmp_path, sig, workers):
     while not out.exists() and time.monotonic() < deadline:  # the first episode is saved at once
         time.sleep(0.01)
     time.sleep(0.3)
+    workers_before = _children(proc.pid)
     proc.send_signal(sig)
     proc.communicate(timeout=30)  # an interrupted pool stops its running episodes rather than wait for them
+    if sig != signal.SIGKILL and Path("/proc/self/stat").exists():  # a killed run cannot stop its workers; SIGINT and SIGTERM must leave none
+        deadline = time.monotonic() + 10
+        while any(_alive(pid) for pid in workers_before) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert int(workers) < 2 or workers_before, "the pool's workers were not found"
+        assert not [pid for pid in workers_before if _alive(pid)], "workers outlived the interrupted run"
     return proc.returncode
 
 
-@pytest.mark.parametrize("sig, workers", [(signal.SIGINT, "2"), (signal.SIGKILL, "1")])
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (Linux /proc; empty elsewhere)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (comm)": state, ppid, ...
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    """Running, not a zombie waiting to be reaped."""
+    try:
+        return (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("sig, workers", [(signal.SIGINT, "2"), (signal.SIGTERM, "2"), (signal.SIGKILL, "1")])
 def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig, workers):
     full, part = tmp_path / "full.json", tmp_path / "part.json"
     assert run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
