@@ -1,7 +1,9 @@
 """``hievt-search``'s wall slide: three still views after forward commands, then 1.5 s of turning drive."""
 
 import numpy as np
+import pytest
 
+from uc_evt_bench.geometry import bbox_to_polar
 from uc_evt_bench.hievt.blocked import turned_view
 from uc_evt_bench.hievt.search import SearchReflexes, WallSlide, turn_command_deg
 from uc_evt_bench.world.camera import target_box
@@ -62,12 +64,24 @@ def test_standing_still_is_not_being_blocked():
         slide.moved(WALL_VIEW, np.zeros(2, np.float32))
 
 
-def test_by_default_a_visible_target_is_left_to_the_policy():
+def test_by_default_a_visible_target_within_the_goal_distances_is_left_to_the_policy():
     view = WALL_VIEW.copy()
-    view[30:40, 50:54] = 255  # the target, right of the wall
+    view[20:44, 50:54] = 255  # the target, right of the wall: a 24-row box, 275 cm away
     box = target_box(view)
+    assert bbox_to_polar(box)[0] == pytest.approx(275.2, abs=0.1)
     assert all(a is None for a in _drive(WallSlide(), [view] * 10, target=box))
     assert _drive(WallSlide(hidden_only=False), [view] * 10, target=box)[3] is not None
+
+
+def test_a_target_seen_beyond_the_farthest_goal_is_slid_to_after_six_still_views():
+    view = WALL_VIEW.copy()
+    view[30:40, 50:54] = 255  # a 10-row box: 660 cm, beyond the 600 cm goal, over a low wall that holds us
+    box = target_box(view)
+    assert bbox_to_polar(box)[0] == pytest.approx(660.4, abs=0.1)
+    actions = _drive(WallSlide(), [view] * 8, target=box)
+    # Views 2-7 follow forward commands and are still; the slide starts on the sixth of them, not the third.
+    assert [a is None for a in actions] == [True] * 6 + [False] * 2
+    np.testing.assert_array_equal(actions[6], [1.0, 1.0])
 
 
 def test_the_reflexes_slide_towards_the_side_the_target_was_last_seen_on():

@@ -19,7 +19,9 @@ memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
   one, drives into it for good. Once three forward commands in a row left the view unchanged beyond what
   the turn explains (``uc_evt_bench.hievt.blocked``) while the target is out of the mask, the reflex drives
   on turning at full rate towards the target's side for 1.5 s: the base turns 3° a step and starts to
-  slide once 15° off the face. (Overriding the policy while it sees the target cost FlexibleRoom episodes.)
+  slide once 15° off the face. (Overriding the policy while it sees the target cost FlexibleRoom episodes,
+  except for a target seen beyond the farthest goal, 600 cm: held behind a low obstacle, the tracker slides
+  after six still views.)
 
 ``SearchReflexes`` chains them for the agent.
 """
@@ -190,10 +192,14 @@ class WallSlide:
 
     FORWARD = 0.3  # the commands that count: more than this forward
     CONFIRM = 3  # still views in a row before sliding (a move towards distant structure may look still once)
+    # A target seen beyond the farthest goal, over a low obstacle that holds the tracker, walks out of range.
+    # There the slide waits for this many still views: with 3, one FlexibleRoom episode in 60 was lost.
+    FAR_CONFIRM = 6
     SLIDE_STEPS = 15  # 1.5 s: 45° of turn
 
     def __init__(self, hidden_only: bool = True, blocked_test: BlockedMoveTest | None = None):
-        self.hidden_only = hidden_only  # slide only while the target is out of the mask (measured: docs/agap.md)
+        # slide only while the target is out of the mask or seen beyond the farthest goal (measured: docs/agap.md)
+        self.hidden_only = hidden_only
         self._looks_blocked = blocked_test or BlockedMoveTest()
         self.reset()
 
@@ -208,7 +214,7 @@ class WallSlide:
             self.still_views = self.still_views + 1 if blocked else 0
         else:
             self.still_views = 0
-        if self.sliding == 0 and self.still_views >= self.CONFIRM and not (self.hidden_only and box is not None):
+        if self.sliding == 0 and self.still_views >= self.CONFIRM and self._may_slide(box):
             self.sliding, self.side = self.SLIDE_STEPS, side
         if self.sliding == 0:
             return None
@@ -217,6 +223,12 @@ class WallSlide:
 
     def moved(self, mask: np.ndarray, action: np.ndarray) -> None:
         self._last_mask, self._last_action = mask, action
+
+    def _may_slide(self, box) -> bool:
+        """Whether a blocked tracker may slide now, with the target's box ``box`` (None: out of the mask)."""
+        if box is None or not self.hidden_only:
+            return True
+        return bbox_to_polar(box)[0] > RHO_RANGE_CM[1] and self.still_views >= self.FAR_CONFIRM
 
 
 class SearchReflexes:
