@@ -81,7 +81,8 @@ def _run_until_interrupted(out, tmp_path, sig, workers):
     workers_before = _children(proc.pid)
     proc.send_signal(sig)
     proc.communicate(timeout=30)  # an interrupted pool stops its running episodes rather than wait for them
-    if sig != signal.SIGKILL and Path("/proc/self/stat").exists():  # a killed run cannot stop its workers; SIGINT and SIGTERM must leave none
+    # A killed run cannot stop its workers; after SIGINT or SIGTERM none may live on (checked where /proc is).
+    if sig != signal.SIGKILL and Path("/proc/self/stat").exists():
         deadline = time.monotonic() + 10
         while any(_alive(pid) for pid in workers_before) and time.monotonic() < deadline:
             time.sleep(0.05)

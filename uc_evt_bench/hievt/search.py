@@ -180,9 +180,14 @@ class HiddenTargetSeek:
         self.waypoints = [move(p) for p in self.waypoints]
 
 
+def beyond_every_goal(box) -> bool:
+    """Whether the target's box (None: no target pixels) puts it farther than the farthest goal distance."""
+    return box is not None and bbox_to_polar(box)[0] > RHO_RANGE_CM[1]
+
+
 def keep_in_range(action: np.ndarray, box) -> np.ndarray:
     """``action``, but at full speed forward when the target's box puts it beyond the farthest goal distance."""
-    if box is not None and bbox_to_polar(box)[0] > RHO_RANGE_CM[1]:
+    if beyond_every_goal(box):
         return np.array([1.0, action[1]], dtype=np.float32)
     return action
 
@@ -228,7 +233,7 @@ class WallSlide:
         """Whether a blocked tracker may slide now, with the target's box ``box`` (None: out of the mask)."""
         if box is None or not self.hidden_only:
             return True
-        return bbox_to_polar(box)[0] > RHO_RANGE_CM[1] and self.still_views >= self.FAR_CONFIRM
+        return self.still_views >= self.FAR_CONFIRM and beyond_every_goal(box)
 
 
 class SearchReflexes:
