@@ -6,12 +6,11 @@ See docs/runner.md for the agent protocol, the protocols and the results file.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-import threading
 import traceback
 from pathlib import Path
 
+from uc_evt_bench.interrupts import Terminated, exit_code, sigterm_as_interrupt
 from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.executors import EXECUTORS, WorkerCrashed
@@ -47,24 +46,10 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM (``kill``, a job scheduler), handled as an interrupt: without it the process dies at once and its pool's
-    workers live on, playing episodes nobody will store and slowing whatever runs next."""
-
-
-def _terminate(signum, frame):
-    raise Terminated
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    if threading.current_thread() is not threading.main_thread():  # signal handlers can only be set there
+    with sigterm_as_interrupt():
         return _main(args)
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        return _main(args)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -88,7 +73,7 @@ def _main(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as e:
         print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; finished episodes are kept in "
               f"{args.out}; rerun the same command to resume.", file=sys.stderr)
-        return 143 if isinstance(e, Terminated) else 130
+        return exit_code(e)
     if not args.quiet:
         print(format_table(doc))
     print(f"results: {args.out}", file=sys.stderr)

@@ -1,14 +1,24 @@
 """The collected dataset: Minari loads it, masks are byte-exact, episodes replay from their seeds, runs resume."""
 
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import gymnasium as gym
 import minari
 import numpy as np
 import pytest
 
+from child_processes import AVAILABLE as PROC_AVAILABLE, alive, children
 from uc_evt_bench.data.collect import CollectConfig, collect
 from uc_evt_bench.data.dataset import collection_config, datasets_root, episode_seeds, replay_masks
 from uc_evt_bench.data.episode import collect_episode
 from uc_evt_bench.data.records import goal_box, iou_reward
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_dataset_loads_with_the_recorded_fields(tiny_dataset):
@@ -88,3 +98,29 @@ def test_the_command_line_draws_the_targets_speed_up_to_2_m_s_under_the_users_en
         speeds = [env.reset(seed=s)[1]["target_speed_mps"] for s in episode_seeds(ds)]
     assert len(speeds) == 2 and all(0.5 <= v <= 2.0 for v in speeds)
     assert "test/cli/speeds-v0: 2 episodes, 40 steps" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not PROC_AVAILABLE, reason="finds the pool's workers through /proc")
+def test_a_terminated_parallel_collection_stops_its_workers_and_keeps_what_it_wrote(tmp_path):
+    # A long run, stopped by SIGTERM once its first episodes are written: the workers must not outlive it.
+    args = [sys.executable, "-m", "uc_evt_bench.data.collect", "--steps", "100000", "--workers", "2", "--root",
+            str(tmp_path), "--dataset-id", "test/sigterm-v0", "--env-kwargs", '{"max_steps": 60}', "--no-progress"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in [str(REPO), os.environ.get("PYTHONPATH", "")] if p)}
+    proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 90
+    data = tmp_path / "test" / "sigterm-v0" / "data"
+    while not data.exists() and time.monotonic() < deadline:  # made with the first episode
+        time.sleep(0.05)
+    time.sleep(0.5)
+    workers = children(proc.pid)
+    proc.send_signal(signal.SIGTERM)
+    _out, err = proc.communicate(timeout=60)
+    deadline = time.monotonic() + 10
+    while any(alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.returncode == 143, err
+    assert "terminated; the episodes written so far are kept in test/sigterm-v0" in err
+    assert workers and not [pid for pid in workers if alive(pid)], "workers outlived the terminated collection"
+    with datasets_root(tmp_path):
+        ds = minari.load_dataset("test/sigterm-v0")
+    assert 1 <= ds.total_episodes and ds.total_steps < 100000

@@ -4,10 +4,10 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
+from child_processes import AVAILABLE as PROC_AVAILABLE, alive, children
 from conftest import SHORT, cli_env, load, run_cli
 from uc_evt_bench.runner.episode import Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
@@ -78,38 +78,17 @@ def _run_until_interrupted(out, tmp_path, sig, workers):
     while not out.exists() and time.monotonic() < deadline:  # the first episode is saved at once
         time.sleep(0.01)
     time.sleep(0.3)
-    workers_before = _children(proc.pid)
+    workers_before = children(proc.pid)
     proc.send_signal(sig)
     proc.communicate(timeout=30)  # an interrupted pool stops its running episodes rather than wait for them
     # A killed run cannot stop its workers; after SIGINT or SIGTERM none may live on (checked where /proc is).
-    if sig != signal.SIGKILL and Path("/proc/self/stat").exists():
+    if sig != signal.SIGKILL and PROC_AVAILABLE:
         deadline = time.monotonic() + 10
-        while any(_alive(pid) for pid in workers_before) and time.monotonic() < deadline:
+        while any(alive(pid) for pid in workers_before) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert int(workers) < 2 or workers_before, "the pool's workers were not found"
-        assert not [pid for pid in workers_before if _alive(pid)], "workers outlived the interrupted run"
+        assert not [pid for pid in workers_before if alive(pid)], "workers outlived the interrupted run"
     return proc.returncode
-
-
-def _children(pid: int) -> list[int]:
-    """Processes whose parent is ``pid`` (Linux /proc; empty elsewhere)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (comm)": state, ppid, ...
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            found.append(int(stat.parent.name))
-    return found
-
-
-def _alive(pid: int) -> bool:
-    """Running, not a zombie waiting to be reaped."""
-    try:
-        return (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 @pytest.mark.parametrize("sig, workers", [(signal.SIGINT, "2"), (signal.SIGTERM, "2"), (signal.SIGKILL, "1")])

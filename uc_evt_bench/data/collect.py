@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
+import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -23,6 +24,7 @@ from tqdm import tqdm
 from uc_evt_bench.data import DEFAULT_DATASET_ID
 from uc_evt_bench.data import dataset as store
 from uc_evt_bench.data.episode import TeacherConfig, collect_episode
+from uc_evt_bench.interrupts import Terminated, exit_code, sigterm_as_interrupt
 
 # The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
 # env's default 0.5-1.0 m/s never sees a target outrun the tracker and kept SR 0.18 at 2.0 m/s (docs/agap.md).
@@ -130,7 +132,13 @@ def main(argv: list[str] | None = None) -> None:
     fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])
     config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **json.loads(a.env_kwargs)}, a.base_seed,
                            TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed))
-    ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
+    try:
+        with sigterm_as_interrupt():
+            ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
+    except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the pool is shut down, the episodes written are kept
+        print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; the episodes written so far are "
+              f"kept in {a.dataset_id}; rerun the same command to resume.", file=sys.stderr)
+        raise SystemExit(exit_code(e)) from None
     print(f"{a.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps, "
           f"{ds.storage.metadata.get('dataset_size')} MB at {ds.storage.data_path}")
 
