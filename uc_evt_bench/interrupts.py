@@ -1,8 +1,11 @@
-"""SIGTERM handled as an interrupt, for the commands that run a process pool (the runner, the data collector).
+"""SIGTERM handled as an interrupt, and interrupts held back while a file that must not be cut is written.
 
 By default SIGTERM (``kill``, a job scheduler) ends the process at once: no ``finally`` runs, so the pool's
 spawned workers live on, playing episodes nobody will store. Raised as :class:`Terminated`, a
 ``KeyboardInterrupt``, it unwinds like Ctrl-C does and the pool is shut down.
+
+An interrupt raised in the middle of a write that is not atomic (Minari rewrites its ``metadata.json`` in
+place) would leave that file empty or half-written; :func:`interrupts_deferred` lets the write finish first.
 """
 
 from __future__ import annotations
@@ -32,6 +35,28 @@ def sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Ctrl-C and SIGTERM that arrive within the block take effect only once it has finished.
+
+    The signal is then raised again under the handlers that were in place before the block, so it has
+    exactly the effect it would have had a moment earlier (``KeyboardInterrupt``, :class:`Terminated`, or
+    the default end of the process).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)  # None: a handler set outside Python
+        for s in dict.fromkeys(held):  # each signal once, in the order they came
+            signal.raise_signal(s)
 
 
 def exit_code(interrupt: KeyboardInterrupt) -> int:

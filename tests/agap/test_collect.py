@@ -100,6 +100,34 @@ def test_the_command_line_draws_the_targets_speed_up_to_2_m_s_under_the_users_en
     assert "test/cli/speeds-v0: 2 episodes, 40 steps" in capsys.readouterr().out
 
 
+def test_an_interrupt_during_a_write_lets_the_episode_be_written_in_full(tiny_root, tiny, tmp_path, monkeypatch):
+    # Ctrl-C lands while the third episode is being appended: it is written whole, then the interrupt goes on.
+    from uc_evt_bench.data import dataset as store
+
+    dataset_id, config, _ = tiny
+    real_append, appends = store.append_episodes, []
+
+    def append_interrupted(ds, buffers):
+        appends.append(1)
+        if len(appends) == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.2)  # the interrupt is delivered here, mid-write, unless held back
+        real_append(ds, buffers)
+
+    monkeypatch.setattr(store, "append_episodes", append_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        collect(10_000, 1, dataset_id, tmp_path, config, progress=False)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with datasets_root(tmp_path):
+        ds = minari.load_dataset(dataset_id)
+    with datasets_root(tiny_root):
+        reference = minari.load_dataset(dataset_id)
+    assert episode_seeds(ds) == [7, 8, 9]  # created with 7, appended 8, then 9 as the interrupt came
+    assert ds.total_steps == sum(len(ep.rewards) for ep in reference.iterate_episodes(range(3)))
+    last, = ds.iterate_episodes([2])
+    assert np.array_equal(last.actions, next(reference.iterate_episodes([2])).actions)
+
+
 @pytest.mark.skipif(not PROC_AVAILABLE, reason="finds the pool's workers through /proc")
 def test_a_terminated_parallel_collection_stops_its_workers_and_keeps_what_it_wrote(tmp_path):
     # A long run, stopped by SIGTERM once its first episodes are written: the workers must not outlive it.

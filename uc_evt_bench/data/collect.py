@@ -24,7 +24,7 @@ from tqdm import tqdm
 from uc_evt_bench.data import DEFAULT_DATASET_ID
 from uc_evt_bench.data import dataset as store
 from uc_evt_bench.data.episode import TeacherConfig, collect_episode
-from uc_evt_bench.interrupts import Terminated, exit_code, sigterm_as_interrupt
+from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
 
 # The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
 # env's default 0.5-1.0 m/s never sees a target outrun the tracker and kept SR 0.18 at 2.0 m/s (docs/agap.md).
@@ -71,11 +71,13 @@ def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, 
         bar = tqdm(total=steps, initial=min(done_steps, steps), unit="step", desc="collect", disable=not progress,
                    dynamic_ncols=True)
         for buffer in _episodes(config, next_id, workers, lambda: done_steps < steps):
-            if ds is None:
-                obs_size = int(config.env_kwargs.get("obs_size", 64))
-                ds = store.create_dataset(dataset_id, config.env_id, config.env_kwargs, obs_size, wanted, [buffer])
-            else:
-                store.append_episodes(ds, [buffer])
+            with interrupts_deferred():  # Minari rewrites metadata.json in place: an interrupt there would empty it
+                if ds is None:
+                    obs_size = int(config.env_kwargs.get("obs_size", 64))
+                    ds = store.create_dataset(dataset_id, config.env_id, config.env_kwargs, obs_size, wanted,
+                                              [buffer])
+                else:
+                    store.append_episodes(ds, [buffer])
             done_steps += len(buffer)
             bar.update(min(len(buffer), max(0, steps - bar.n)))
         bar.close()
