@@ -136,10 +136,12 @@ class _CSVLog:
         if path.exists():
             with open(path, newline="") as f:
                 rows = [r for r in csv.DictReader(f) if int(r["update"]) <= keep_until]
-        with open(path, "w", newline="") as f:
+        tmp = path.with_name(f".{path.name}.tmp")
+        with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(COLUMNS)
             w.writerows([[r.get(c, "") for c in COLUMNS] for r in rows])
+        os.replace(tmp, path)  # a kill while the kept rows are rewritten leaves the old log whole
         self.last = int(rows[-1]["update"]) if rows else 0
 
     def write(self, row: dict) -> None:
