@@ -36,6 +36,16 @@ def test_keep_in_range_drives_forward_only_beyond_the_farthest_goal():
     np.testing.assert_array_equal(keep_in_range(policy, None), policy)
 
 
+def test_keep_in_range_backs_away_from_a_target_nearer_than_150_cm():
+    policy = np.array([0.9, -0.4], np.float32)
+    # 140 cm at 10° (the box's height gives the distance): full speed back, the policy's turn kept
+    np.testing.assert_array_equal(keep_in_range(policy, polar_to_bbox(140, 10)), np.float32([-1.0, -0.4]))
+    np.testing.assert_allclose(keep_in_range(policy, polar_to_bbox(160, 10)), policy)  # 160 cm: the policy's
+    # the same person cut to half its height by an occluder reads as 320 cm: left to the policy
+    cx, cy, w, h = polar_to_bbox(140, 10)
+    np.testing.assert_allclose(keep_in_range(policy, (cx, cy - h / 4, w, h / 2)), policy)
+
+
 def test_a_hidden_target_is_walked_to_then_past_along_its_heading():
     seek = HiddenTargetSeek()
     frames = [_target(30 + k) for k in range(5)]  # walking right across the view, a column a frame

@@ -11,9 +11,11 @@ memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
   30°/s); backing at 1 m/s swings a bearing of 45° back by a further 31°/s at that range.
 - ``HiddenTargetSeek``: a target hidden mid-image, behind an obstacle or a person. In the unseen scenes it
   waits there, just past the edge of what hid it; the reflex walks to where it was last seen and on.
-- ``keep_in_range``: never back away from a target farther than the farthest goal (600 cm). In the open
-  scenes the shipped policy sometimes backs off a receding target until it is past the 750 cm visibility
-  range; beyond every goal distance the right way is always forward.
+- ``keep_in_range``: never back away from a target farther than the farthest goal (600 cm), and never drive
+  at one nearer than 150 cm. In the open scenes the shipped policy sometimes backs off a receding target
+  until it is past the 750 cm visibility range; beyond every goal distance the right way is always forward.
+  And it sometimes drives on at full speed into a target it sees 1.2–1.5 m ahead, until the env ends the
+  episode for a collision (100 cm); short of the nearest goal (200 cm) the right way is always back.
 - ``WallSlide``: a tracker pressed square against an obstacle. The base slides along an obstacle met at up
   to 75° off its face, not one met head-on, and the policy, which cannot tell a blocked view from a still
   one, drives into it for good. Once three forward commands in a row left the view unchanged beyond what
@@ -180,15 +182,27 @@ class HiddenTargetSeek:
         self.waypoints = [move(p) for p in self.waypoints]
 
 
+# Nearer than this the tracker only backs away. A box cut by an occluder or the image's edge is shorter than
+# the person, so it can put the target farther than it is, never nearer: the guard misses, it does not misfire.
+# (Held-out, 130 / 150 / 170 cm: FlexibleRoom 58 of 60 each, speed 163 / 165 / 165 of 180; docs/agap.md.)
+TOO_CLOSE_CM = 150.0
+
+
 def beyond_every_goal(box) -> bool:
     """Whether the target's box (None: no target pixels) puts it farther than the farthest goal distance."""
     return box is not None and bbox_to_polar(box)[0] > RHO_RANGE_CM[1]
 
 
 def keep_in_range(action: np.ndarray, box) -> np.ndarray:
-    """``action``, but at full speed forward when the target's box puts it beyond the farthest goal distance."""
-    if beyond_every_goal(box):
+    """``action``, but at full speed forward when the target's box puts it beyond the farthest goal distance,
+    and at full speed back when it puts it nearer than ``TOO_CLOSE_CM``; the turn is the policy's."""
+    if box is None:
+        return action
+    rho_cm = bbox_to_polar(box)[0]
+    if rho_cm > RHO_RANGE_CM[1]:
         return np.array([1.0, action[1]], dtype=np.float32)
+    if rho_cm < TOO_CLOSE_CM:
+        return np.array([-1.0, action[1]], dtype=np.float32)
     return action
 
 
