@@ -15,18 +15,18 @@ def _send(signum: int) -> None:
 
 
 def test_ctrl_c_within_the_block_is_raised_once_the_block_has_finished():
-    finished = []
+    finished, before = [], signal.getsignal(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt) as raised:
         with interrupts_deferred():
             _send(signal.SIGINT)
             finished.append("after the signal")
     assert finished == ["after the signal"]
     assert type(raised.value) is KeyboardInterrupt and exit_code(raised.value) == 130
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def test_sigterm_within_the_block_is_raised_afterwards_under_the_handler_before_it():
-    finished = []
+    finished, before = [], signal.getsignal(signal.SIGTERM)  # SIG_DFL, or what an earlier test (ray) set
     with sigterm_as_interrupt():
         with pytest.raises(Terminated) as raised:
             with interrupts_deferred():
@@ -34,7 +34,7 @@ def test_sigterm_within_the_block_is_raised_afterwards_under_the_handler_before_
                 _send(signal.SIGTERM)  # twice: it is still raised once
                 finished.append("after the signals")
         assert finished == ["after the signals"] and exit_code(raised.value) == 143
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGTERM) is before
 
 
 def test_a_block_without_a_signal_raises_nothing_and_leaves_the_handlers_as_they_were():

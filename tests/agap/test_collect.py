@@ -115,9 +115,10 @@ def test_an_interrupt_during_a_write_lets_the_episode_be_written_in_full(tiny_ro
         real_append(ds, buffers)
 
     monkeypatch.setattr(store, "append_episodes", append_interrupted)
+    before = signal.getsignal(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt):
         collect(10_000, 1, dataset_id, tmp_path, config, progress=False)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
     with datasets_root(tmp_path):
         ds = minari.load_dataset(dataset_id)
     with datasets_root(tiny_root):

@@ -61,6 +61,27 @@ def test_a_changed_return_with_recomputed_aggregates_is_caught_by_the_replay(boa
     assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
 
 
+def test_a_replay_that_parts_from_a_file_made_on_another_cpu_kind_is_a_note(board, copy_of):
+    # Float rounding may part a network's trajectory from its record on another CPU kind: noted, not counted.
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
+                                       d["versions"].update(cpu="Another CPU, avx2")), recompute=True)
+    report = verify(sub, replays=100, replay_seed=0)
+    assert report.accepted, report.summary()
+    parted = [n for n in report.notes if "not counted" in n]
+    assert len(parted) == 1 and "(made on CPU Another CPU, avx2, replayed on " in parted[0]
+    assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in parted[0]
+
+
+def test_a_replayed_schedule_that_differs_is_rejected_on_any_cpu_kind(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    # the first instruction said differently: the env draws it from the seed, whatever the CPU
+    edit(sub / "main.json", lambda d: (d["episodes"][0]["schedule"][0].__setitem__(1, "Keep the person on the left."),
+                                       d["versions"].pop("cpu")))
+    text = reasons(sub, replays=100, replay_seed=0)
+    assert "main.json: episodes[0] (UCEVT-FlexibleRoom-v0 [default] seed 1000000): replay gives schedule" in text
+
+
 def test_a_wrong_schema_version_is_rejected(board, copy_of):
     sub = copy_of(board / "bbox-pid")
     edit(sub / "speed.json", lambda d: d.update(schema_version=2))

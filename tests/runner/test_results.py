@@ -1,9 +1,12 @@
 """The results file on its own: duplicates refused, a second writer refused, timing separated."""
 
+import json
+import os
+
 import pytest
 
 from uc_evt_bench.runner.protocols import make_jobs
-from uc_evt_bench.runner.results import ResultsFile, ResultsMismatch, deterministic_view
+from uc_evt_bench.runner.results import SIMD_LEVELS, ResultsFile, ResultsMismatch, cpu_kind, deterministic_view
 
 JOBS = make_jobs("main", "FlexibleRoom", episodes=2, seed=10)
 
@@ -36,3 +39,18 @@ def test_a_second_writer_is_refused(tmp_path):
     first.close()
     ResultsFile(tmp_path / "r.json", {"spec": "x"}, {"protocol": "main"}, JOBS).close()
     assert not (tmp_path / "r.json.lock").exists()
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/cpuinfo"), reason="reads the CPU's model and flags from /proc/cpuinfo")
+def test_a_results_file_records_the_cpu_kind_it_was_made_on(tmp_path):
+    # "model name : X" and "flags : ... avx2 ..." in /proc/cpuinfo give "X, avx2" (the widest listed level)
+    lines = open("/proc/cpuinfo").read().splitlines()
+    model = next(v.strip() for k, _, v in (l.partition(":") for l in lines) if k.strip() == "model name")
+    flags = next(v.split() for k, _, v in (l.partition(":") for l in lines) if k.strip() == "flags")
+    widest = next((level for level in SIMD_LEVELS if level in flags), "no SIMD flags")
+    assert cpu_kind() == f"{model}, {widest}"
+    results = ResultsFile(tmp_path / "r.json", {"spec": "random"}, {"protocol": "main"},
+                          make_jobs("main", "FlexibleRoom", 1))
+    results.save()
+    results.close()
+    assert json.loads((tmp_path / "r.json").read_text())["versions"]["cpu"] == f"{model}, {widest}"

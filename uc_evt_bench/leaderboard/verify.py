@@ -11,7 +11,11 @@
    any reported figure that differs rejects the submission.
 4. Replay (when the agent can be loaded here): a random sample of episodes is
    played again from its seed; length, end reason and schedule must be
-   identical and the return equal within ``RETURN_TOLERANCE``.
+   identical and the return equal within ``RETURN_TOLERANCE``. That holds on
+   the CPU kind the file was made on (``versions.cpu``). On another kind, or
+   where the file does not say, a network's float rounding may differ and a
+   trajectory part from its record: a replay that differs is then a note, not
+   a problem.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from uc_evt_bench.runner.executors import EpisodeWorker
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.metrics import aggregate
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, make_jobs
-from uc_evt_bench.runner.results import record_id
+from uc_evt_bench.runner.results import cpu_kind, record_id
 
 AGGREGATE_TOLERANCE = 1e-9  # relative: the aggregates are recomputed by the same code from the same numbers
 AGGREGATE_FIELDS = ("n", "AR", "EL", "SR", "AR_ci", "EL_ci", "SR_ci")
@@ -212,21 +216,29 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
     records = doc["episodes"]
     picked = sorted(rng.choice(len(records), size=min(n, len(records)), replace=False).tolist())
     worker = EpisodeWorker(spec, Clock(latency_s=run["latency_s"]), agent)
-    out = []
+    out, parted = [], []  # parted: what the agent's actions decide, which float rounding may change
     try:
         for k in picked:
             old = records[k]
             new = worker.run(jobs[record_id(old)])
             at = f"{where}: episodes[{k}] ({old['env_id']} [{old['condition']}] seed {old['seed']})"
-            for key in ("length", "end_reason", "schedule"):
+            if new["schedule"] != old["schedule"]:  # the env's draw from the seed: the same on every CPU
+                out.append(Problem(at, f"replay gives schedule {str(new['schedule'])[:80]}, the record says "
+                                       f"{str(old['schedule'])[:80]}"))
+            for key in ("length", "end_reason"):
                 if new[key] != old[key]:
-                    out.append(Problem(at, f"replay gives {key} {str(new[key])[:80]}, the record says {str(old[key])[:80]}"))
+                    parted.append(Problem(at, f"replay gives {key} {new[key]}, the record says {old[key]}"))
             if abs(new["return"] - old["return"]) > RETURN_TOLERANCE:
-                out.append(Problem(at, f"replay gives return {new['return']!r}, the record says {old['return']!r}"))
+                parted.append(Problem(at, f"replay gives return {new['return']!r}, the record says {old['return']!r}"))
     finally:
         for env in worker.envs.values():
             env.close()
-    return out, [f"{where}: replayed episodes {picked} with agent {spec_text!r}"]
+    notes = [f"{where}: replayed episodes {picked} with agent {spec_text!r}"]
+    made_on, here = doc["versions"].get("cpu"), cpu_kind()
+    if made_on == here:
+        return out + parted, notes
+    return out, notes + [f"{p} (made on CPU {made_on or '(not recorded)'}, replayed on {here}, so not counted)"
+                         for p in parted]
 
 
 def verify(folder: Path, replays: int = 3, replay_seed: int | None = None) -> Report:

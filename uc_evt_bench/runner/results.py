@@ -34,13 +34,38 @@ class ResultsMismatch(ValueError):
     """An existing results file was made by a different run; resuming it would mix episodes."""
 
 
+# The widest vector extension the CPU offers, which is what the BLAS and convolution kernels of torch choose by:
+# a network gives the same numbers on two CPUs of one kind, not always on two kinds (an AVX-512 VM replayed 2 of
+# 40 hievt speed-protocol episodes recorded on earlier VMs to another length; docs/leaderboard.md).
+SIMD_LEVELS = ("avx512f", "avx2", "avx", "sse4_2")
+
+
+def cpu_kind() -> str:
+    """The CPU's model and widest vector extension, e.g. ``"Intel(R) Xeon(R) Processor, avx512f"``."""
+    model, flags = platform.processor() or platform.machine(), set()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key.strip() == "model name" and value.strip():
+                    model = value.strip()
+                elif key.strip() == "flags":
+                    flags = set(value.split())
+                    break
+    except OSError:  # not Linux: the model alone
+        return model
+    return f"{model}, {next((level for level in SIMD_LEVELS if level in flags), 'no SIMD flags')}"
+
+
 def package_versions() -> dict[str, str | None]:
+    """The interpreter, the packages a result depends on, and the CPU kind (see ``SIMD_LEVELS``)."""
     out: dict[str, str | None] = {"python": platform.python_version()}
     for name in VERSIONED:
         try:
             out[name] = version(name)
         except PackageNotFoundError:
             out[name] = None
+    out["cpu"] = cpu_kind()
     return out
 
 
