@@ -193,15 +193,17 @@ def beyond_every_goal(box) -> bool:
     return box is not None and bbox_to_polar(box)[0] > RHO_RANGE_CM[1]
 
 
+def too_close(box) -> bool:
+    """Whether the target's box (None: no target pixels) puts it nearer than ``TOO_CLOSE_CM``."""
+    return box is not None and bbox_to_polar(box)[0] < TOO_CLOSE_CM
+
+
 def keep_in_range(action: np.ndarray, box) -> np.ndarray:
     """``action``, but at full speed forward when the target's box puts it beyond the farthest goal distance,
     and at full speed back when it puts it nearer than ``TOO_CLOSE_CM``; the turn is the policy's."""
-    if box is None:
-        return action
-    rho_cm = bbox_to_polar(box)[0]
-    if rho_cm > RHO_RANGE_CM[1]:
+    if beyond_every_goal(box):
         return np.array([1.0, action[1]], dtype=np.float32)
-    if rho_cm < TOO_CLOSE_CM:
+    if too_close(box):
         return np.array([-1.0, action[1]], dtype=np.float32)
     return action
 
