@@ -34,7 +34,7 @@ def sigterm_as_interrupt() -> Iterator[None]:
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        _restore(signal.SIGTERM, previous)
 
 
 @contextlib.contextmanager
@@ -54,9 +54,15 @@ def interrupts_deferred() -> Iterator[None]:
         yield
     finally:
         for s, handler in previous.items():
-            signal.signal(s, signal.SIG_DFL if handler is None else handler)  # None: a handler set outside Python
+            _restore(s, handler)
         for s in dict.fromkeys(held):  # each signal once, in the order they came
             signal.raise_signal(s)
+
+
+def _restore(signum: int, handler) -> None:
+    """Put back a handler that ``signal.signal`` returned; None (one set outside Python, which Python cannot
+    reinstall) becomes the default."""
+    signal.signal(signum, signal.SIG_DFL if handler is None else handler)
 
 
 def exit_code(interrupt: KeyboardInterrupt) -> int:

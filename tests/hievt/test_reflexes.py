@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import blocked_view_after
 from uc_evt_bench.geometry import bbox_to_polar, polar_to_bbox
-from uc_evt_bench.hievt.blocked import turned_view
 from uc_evt_bench.hievt.search import HiddenTargetSeek, SearchReflexes, keep_in_range
 from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.world.categories import PALETTE, WALL
@@ -114,8 +114,7 @@ def test_a_forward_move_that_only_turned_the_view_was_blocked_too():
     before = seek.waypoints[0]
     turn = np.array([1.0, 1.0], np.float32)  # forward, turning right 3°
     seek.moved(view, turn)
-    codes = turned_view(view[..., 1], 3.0)
-    view = np.where((codes == PALETTE[WALL, 1])[..., None], PALETTE[WALL], 0).astype(np.uint8)
+    view = blocked_view_after(view, 3.0)
     seek.action(view, exited=False)  # the view only turned: the 10 cm were not driven, the 3° were
     c, s = math.cos(math.radians(3.0)), math.sin(math.radians(3.0))
     expected = (c * before[0] + s * before[1], -s * before[0] + c * before[1])

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from conftest import blocked_view_after
 from uc_evt_bench.geometry import bbox_to_polar
-from uc_evt_bench.hievt.blocked import turned_view
 from uc_evt_bench.hievt.search import SearchReflexes, WallSlide, turn_command_deg
 from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.world.categories import PALETTE, WALL
@@ -22,9 +22,8 @@ def _shifted_wall(k: int) -> np.ndarray:
 
 
 def _turned(mask: np.ndarray, action: np.ndarray) -> np.ndarray:
-    """What a blocked tracker sees after ``action``: its view turned, nothing else (new edge pixels floor)."""
-    codes = turned_view(mask[..., 1], turn_command_deg(action))
-    return np.where((codes == PALETTE[WALL, 1])[..., None], PALETTE[WALL], 0).astype(np.uint8)
+    """What a blocked tracker sees after ``action``."""
+    return blocked_view_after(mask, turn_command_deg(action))
 
 
 def _drive(slide: WallSlide, views, side=1.0, target=None):

@@ -73,6 +73,22 @@ def test_a_replay_that_parts_from_a_file_made_on_another_cpu_kind_is_a_note(boar
     assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in parted[0]
 
 
+def test_a_submission_that_replays_on_any_cpu_is_held_to_its_record_on_another_cpu_kind(board, copy_of):
+    # The same edit as above, but the submitter says nothing in the agent rounds by CPU: a problem, not a note.
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
+                                       d["versions"].update(cpu="Another CPU, avx2")), recompute=True)
+    edit(sub / "submission.json", lambda m: m.update(replays_on_any_cpu=True))
+    text = reasons(sub, replays=100, replay_seed=0)
+    assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
+
+
+def test_replays_on_any_cpu_must_be_true_or_false(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "submission.json", lambda m: m.update(replays_on_any_cpu="yes"))
+    assert "replays_on_any_cpu" in reasons(sub)
+
+
 def test_a_replayed_schedule_that_differs_is_rejected_on_any_cpu_kind(board, copy_of):
     sub = copy_of(board / "bbox-pid")
     # the first instruction said differently: the env draws it from the seed, whatever the CPU
@@ -140,7 +156,7 @@ def test_an_unreadable_file_and_a_missing_folder_file_are_named(board, copy_of, 
 def test_metadata_helper_matches_the_documented_fields():
     from uc_evt_bench.leaderboard.schema import METADATA_FIELDS
 
-    assert set(metadata("x", False, {})) == set(METADATA_FIELDS) - {"traces", "notes"}
+    assert set(metadata("x", False, {})) == set(METADATA_FIELDS) - {"traces", "notes", "replays_on_any_cpu"}
     json.dumps(metadata("x", False, {}))
 
 

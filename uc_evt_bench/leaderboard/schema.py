@@ -34,6 +34,9 @@ METADATA_FIELDS: dict[str, tuple[tuple, bool, str]] = {
     "results": ((dict,), True, "protocol -> results file in this folder, e.g. {\"main\": \"main.json\"}"),
     "partial": ((bool,), False, "true if a run is shorter than the full protocol (shown, never ranked)"),
     "traces": ((str, type(None)), False, "a traces file in this folder (goal-switch plot), or null"),
+    "replays_on_any_cpu": ((bool,), False, "true if the agent's episodes replay identically on every CPU kind (no "
+                                           "float kernels that round by CPU): verify then counts a replay that "
+                                           "differs on any CPU"),
     "notes": ((str, type(None)), False, "anything a reader should know (e.g. how many episodes a partial run has)"),
 }
 RESULTS_KEYS = {"schema_version": (int,), "agent": (dict,), "run": (dict,), "versions": (dict,), "complete": (bool,),

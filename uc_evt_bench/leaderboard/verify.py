@@ -15,7 +15,7 @@
    the CPU kind the file was made on (``versions.cpu``). On another kind, or
    where the file does not say, a network's float rounding may differ and a
    trajectory part from its record: a replay that differs is then a note, not
-   a problem.
+   a problem, unless ``submission.json`` says ``"replays_on_any_cpu": true``.
 """
 
 from __future__ import annotations
@@ -235,7 +235,7 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
             env.close()
     notes = [f"{where}: replayed episodes {picked} with agent {spec_text!r}"]
     made_on, here = doc["versions"].get("cpu"), cpu_kind()
-    if made_on == here:
+    if made_on == here or sub.meta.get("replays_on_any_cpu", False):
         return out + parted, notes
     return out, notes + [f"{p} (made on CPU {made_on or '(not recorded)'}, replayed on {here}, so not counted)"
                          for p in parted]
