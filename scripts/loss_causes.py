@@ -9,9 +9,13 @@ results file of that run holds) and reads the ground truth the agent never sees.
 - ``hidden in view``: within range and angle, but no target pixels (behind an obstacle or a person).
 
 Of the losses hidden in view it counts those where the tracker ended the final unseen stretch within
-``STILL_M`` of where the stretch began (pressed against an obstacle, or turning on the spot). It also reports
-the held distance: the median of rho - rho* [cm] over the steps where the target is visible. A positive value
-is a tracker that hangs back from the instruction's distance.
+``STILL_M`` of where the stretch began (pressed against an obstacle, or turning on the spot), and the same of
+the losses beyond 7.5 m (a tracker held by an obstacle while the target walks out of range). How the
+losses ended: hidden in view with the target still within 45° of the heading and no walkable straight line
+to it (the tracker faces it and does not go round), and any loss that ended with the target more than 90°
+off the heading (a search that turned past it). It also reports the held distance: the median of
+rho - rho* [cm] over the steps where the target is visible. A positive value is a tracker that hangs back
+from the instruction's distance.
 
     python scripts/loss_causes.py --agent hievt --scenes Suburb,DesertRuins --episodes 10 --seed 7000000
 """
@@ -57,6 +61,12 @@ def held_still(positions: list[tuple[float, float]], start: int) -> bool:
     return math.dist(positions[start], positions[-1]) <= STILL_M
 
 
+def faces_hidden_target(cause: str | None, end_theta_deg: float, straight_way: bool) -> bool:
+    """A loss hidden in view that ended with the target within 45° of the heading and nothing but a way
+    round to it."""
+    return cause == "hidden in view" and abs(end_theta_deg) <= VIEW_HALF_ANGLE_DEG and not straight_way
+
+
 def replay(agent, job) -> dict:
     """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step."""
     env = make_env(job)
@@ -74,15 +84,23 @@ def replay(agent, job) -> dict:
     rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
     positions.append((tracker.x, tracker.y))
     max_steps = int(env.unwrapped.max_steps)
+    world = env.unwrapped.world
+    cell = world.scene.grid.cell
+    straight_way = world.planner.line_is_walkable(cell(tracker.x, tracker.y), cell(world.target.walker.x,
+                                                                                   world.target.walker.y))
     env.close()
     cause, still = None, False
     if info["end_reason"] == "lost":
         start = final_unseen_start([r[2] for r in rows])
         cause = loss_cause(rows[start][0], rows[start][1])
-        still = cause == "hidden in view" and held_still(positions, start)
+        still = held_still(positions, start)
     length = len(rows) - 1
+    end_theta = rows[-1][1]
     return {"end": info["end_reason"], "length": length, "success": length >= max_steps, "cause": cause,
-            "hidden_still": still, "offsets": [r[0] - r[3] for r in rows if r[2]]}
+            "hidden_still": still and cause == "hidden in view", "beyond_still": still and cause == "beyond 7.5 m",
+            "faces_hidden": faces_hidden_target(cause, end_theta, straight_way),
+            "turned_past": cause is not None and abs(end_theta) > 90.0,
+            "offsets": [r[0] - r[3] for r in rows if r[2]]}
 
 
 def main() -> None:
@@ -98,14 +116,17 @@ def main() -> None:
     for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
         by_scene[job.condition.key].append(replay(agent, job))
     print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}")
-    print(f"| cell | SR | {' | '.join(CAUSES)} | of them held still | collision | median rho - rho* when seen [cm] |")
-    print("|---|---|" + "---|" * (len(CAUSES) + 3))
+    counted = ("hidden_still", "beyond_still", "faces_hidden", "turned_past")
+    print(f"| cell | SR | {' | '.join(CAUSES)} | hidden, held still | beyond, held still | hidden, facing it, "
+          "no straight way | ended > 90° off | collision | median rho - rho* when seen [cm] |")
+    print("|---|---|" + "---|" * (len(CAUSES) + len(counted) + 2))
     for key, eps in by_scene.items():
         causes = collections.Counter(e["cause"] for e in eps if e["cause"])
         sr = np.mean([e["success"] for e in eps])  # the runner's SR: the episode reached its horizon
         offsets = np.concatenate([e["offsets"] for e in eps if e["offsets"]] or [[np.nan]])
         print(f"| {key} | {sr:.2f} | " + " | ".join(str(causes[c]) for c in CAUSES)
-              + f" | {sum(e['hidden_still'] for e in eps)} | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)
+              + "".join(f" | {sum(e[k] for e in eps)}" for k in counted)
+              + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)
 
 
 if __name__ == "__main__":

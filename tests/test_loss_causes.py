@@ -38,6 +38,18 @@ def test_a_tracker_that_ended_within_20_cm_of_where_the_stretch_began_held_still
     assert loss_causes.held_still(positions, 3)  # a stretch of one step
 
 
+@pytest.mark.parametrize("cause, end_theta, straight_way, faces", [
+    ("hidden in view", -30.0, False, True),
+    ("hidden in view", 45.0, False, True),  # the edge of the view still counts
+    ("hidden in view", 46.0, False, False),
+    ("hidden in view", 10.0, True, False),  # a straight way there: not a way round
+    ("beyond 7.5 m", 10.0, False, False),
+    (None, 0.0, False, False),
+])
+def test_a_hidden_target_is_faced_when_within_45_degrees_with_no_straight_way(cause, end_theta, straight_way, faces):
+    assert loss_causes.faces_hidden_target(cause, end_theta, straight_way) == faces
+
+
 @pytest.mark.parametrize("agent", ["random", "state-pid"])
 def test_the_replay_is_the_episode_the_runner_scores(agent):
     job = make_jobs("main", "Suburb", 1, seed=1_000_003, env_kwargs=(("max_steps", 150),))[0]
@@ -47,4 +59,7 @@ def test_the_replay_is_the_episode_the_runner_scores(agent):
     assert replayed["success"] == (record["length"] >= record["max_steps"])
     assert (replayed["cause"] is None) == (record["end_reason"] != "lost")
     assert not replayed["hidden_still"] or replayed["cause"] == "hidden in view"
+    assert not replayed["beyond_still"] or replayed["cause"] == "beyond 7.5 m"
+    assert not replayed["faces_hidden"] or replayed["cause"] == "hidden in view"
+    assert not replayed["turned_past"] or replayed["cause"] is not None
     assert len(replayed["offsets"]) > 0
