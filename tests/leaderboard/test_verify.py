@@ -86,7 +86,7 @@ def test_a_submission_that_replays_on_any_cpu_is_held_to_its_record_on_another_c
 def test_replays_on_any_cpu_must_be_true_or_false(board, copy_of):
     sub = copy_of(board / "bbox-pid")
     edit(sub / "submission.json", lambda m: m.update(replays_on_any_cpu="yes"))
-    assert "replays_on_any_cpu" in reasons(sub)
+    assert "submission.json.replays_on_any_cpu: has the wrong type (str)" in reasons(sub)
 
 
 def test_a_replayed_schedule_that_differs_is_rejected_on_any_cpu_kind(board, copy_of):
