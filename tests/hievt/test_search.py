@@ -90,3 +90,14 @@ def test_hievt_search_overrides_agap_only_after_an_exit(aligner):
     for k in (1, 2):
         np.testing.assert_array_equal(b[k], [-1.0, 1.0])  # backing away as it turns right
         assert not np.array_equal(a[k], b[k])
+
+
+def test_hievt_search_progress_is_hievt_search_with_the_progress_test(aligner):
+    pytest.importorskip("torch")
+    from uc_evt_bench.hievt.agent import HIEVTExitSearchAgent, HIEVTProgressSearchAgent
+    from uc_evt_bench.hievt.search import ProgressTest
+    from uc_evt_bench.runner.loading import resolve
+
+    assert resolve("hievt-search-progress").target == "uc_evt_bench.hievt.agent:HIEVTProgressSearchAgent"
+    assert isinstance(HIEVTProgressSearchAgent(aligner=aligner).reflexes.wall_slide.progress_test, ProgressTest)
+    assert HIEVTExitSearchAgent(aligner=aligner).reflexes.wall_slide.progress_test is None

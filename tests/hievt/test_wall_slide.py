@@ -5,9 +5,9 @@ import pytest
 
 from conftest import blocked_view_after
 from uc_evt_bench.geometry import bbox_to_polar
-from uc_evt_bench.hievt.search import SearchReflexes, WallSlide, turn_command_deg
+from uc_evt_bench.hievt.search import ProgressTest, SearchReflexes, WallSlide, nearer_free_side, turn_command_deg
 from uc_evt_bench.world.camera import target_box
-from uc_evt_bench.world.categories import PALETTE, WALL
+from uc_evt_bench.world.categories import OBSTACLE, PALETTE, WALL
 
 AHEAD = np.array([1.0, 0.0], np.float32)
 WALL_VIEW = np.zeros((64, 64, 3), np.uint8)
@@ -107,3 +107,70 @@ def test_the_slide_can_be_left_out():
     without = [reflexes.act(WALL_VIEW, AHEAD).tolist() for _ in range(6)]
     assert with_slide == [[1.0, 0.0]] * 3 + [[1.0, 1.0]] * 3  # side +1: nothing seen, so the default
     assert without == [[1.0, 0.0]] * 6
+
+
+def _held_view(target_rows: int, obstacle_cols=(20, 44), target_cols=(30, 34)) -> np.ndarray:
+    """A low obstacle across the bottom of the view (rows 48-63) and the target standing above it: its box is
+    ``target_rows`` tall, from row 20. Box distance 0.5 * 1.75 m / (rows / 64): 14 rows 400 cm, 12 rows 467 cm,
+    13 rows 431 cm."""
+    view = np.zeros((64, 64, 3), np.uint8)
+    view[48:, obstacle_cols[0]:obstacle_cols[1]] = PALETTE[OBSTACLE]
+    view[20:20 + target_rows, target_cols[0]:target_cols[1]] = 255
+    return view
+
+
+def _feed(test: ProgressTest, views, forward=1.0):
+    for view in views:
+        test.record(view, target_box(view), np.array([forward, 0.0], np.float32))
+
+
+def test_full_forward_at_a_receding_target_over_an_obstacle_close_ahead_makes_no_headway():
+    test = ProgressTest()
+    _feed(test, [_held_view(14)] * 10 + [_held_view(12)] * 9)
+    assert not test.no_headway(_held_view(12))  # 19 steps: the window is 20
+    _feed(test, [_held_view(12)])
+    assert test.no_headway(_held_view(12))  # median 400 cm, then 467: grown by 67 cm
+
+
+@pytest.mark.parametrize("case", ["grown 31 cm", "one command at 0.8", "no obstacle on one step", "30° off",
+                                  "seen on 15 steps"])
+def test_progress_is_only_missing_when_every_condition_holds(case):
+    far = _held_view(13) if case == "grown 31 cm" else _held_view(12)
+    views = [_held_view(14)] * 10 + [far] * 10
+    if case == "no obstacle on one step":
+        views[7] = _held_view(14, obstacle_cols=(0, 0))
+    if case == "30° off":  # column 50.5: atan(18.5 / 32) = 30°
+        views[3] = _held_view(14, target_cols=(49, 52))
+    if case == "seen on 15 steps":
+        views[:5] = [_held_view(0)] * 5
+        views[5:10] = [_held_view(14)] * 5
+    test = ProgressTest()
+    _feed(test, views[:-1])
+    _feed(test, views[-1:], forward=0.8 if case == "one command at 0.8" else 1.0)
+    assert not test.no_headway(views[-1])
+
+
+def test_the_free_side_is_where_the_obstacle_ends_nearer_the_middle():
+    view = np.zeros((64, 64, 3), np.uint8)
+    view[63, 20:41] = PALETTE[OBSTACLE]  # free at column 19 (12 left of the middle) and 41 (9 right of it)
+    assert nearer_free_side(view, -1.0) == 1.0
+    view[63, 41:] = PALETTE[OBSTACLE]  # now it runs off the right edge
+    assert nearer_free_side(view, 1.0) == -1.0
+    view[63, :] = PALETTE[OBSTACLE]
+    assert nearer_free_side(view, 1.0) == 1.0 and nearer_free_side(view, -1.0) == -1.0  # no end: the fallback
+
+
+def test_a_slide_without_headway_starts_at_once_towards_the_free_side():
+    slide = WallSlide(progress_test=ProgressTest())
+    views = [_held_view(14)] * 10 + [_held_view(12)] * 10
+    for view in views:  # the target in view and near, so still views alone would never start the slide
+        assert slide.action_for(view, target_box(view), 1.0) is None
+        slide.moved(view, AHEAD)
+    # the obstacle spans columns 20-43: free at 19 (12 left of the middle) and 44 (12 right): the fallback, +1
+    np.testing.assert_array_equal(slide.action_for(views[-1], target_box(views[-1]), 1.0), [1.0, 1.0])
+    shifted = _held_view(12, obstacle_cols=(24, 48))  # free at 23 (8 left) and 48 (16 right): left
+    slide = WallSlide(progress_test=ProgressTest())
+    for view in views[:-1] + [shifted]:
+        slide.action_for(view, target_box(view), 1.0)
+        slide.moved(view, AHEAD)
+    np.testing.assert_array_equal(slide.action_for(shifted, target_box(shifted), 1.0), [1.0, -1.0])

@@ -94,3 +94,12 @@ class HIEVTExitSearchAgent(HIEVTAgent):
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes())
         super().__init__(**kwargs)
+
+
+class HIEVTProgressSearchAgent(HIEVTAgent):
+    """``hievt-search-progress``: ``hievt-search`` whose wall slide also starts on the progress test
+    (``uc_evt_bench.hievt.search.ProgressTest``; measured in docs/agap.md, session 13, not on the leaderboard)."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("reflexes", SearchReflexes(progress_test=True))
+        super().__init__(**kwargs)

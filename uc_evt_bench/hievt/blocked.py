@@ -28,7 +28,7 @@ OUTSIDE = 1  # no category's code: pixels the turned view does not cover
 STILL = 0.002  # at most this share of the still structure changed beyond the turn: the base did not move
 MIN_STRUCTURE = 0.05  # a view with less structure than this (floor and sky) says nothing either way
 # Lookup tables from a code to "is structure" / "is a mover or outside": a table lookup is ~10x np.isin.
-_IS_STRUCTURE = np.isin(np.arange(256), STRUCTURE)
+IS_STRUCTURE = np.isin(np.arange(256), STRUCTURE)
 _IS_LEFT_OUT = np.isin(np.arange(256), [*MOVERS, OUTSIDE])
 
 
@@ -56,7 +56,7 @@ def unexplained_change(previous_mask: np.ndarray, mask: np.ndarray, right_turn_d
     view); (1.0, 0.0) when no structure is in view."""
     predicted = turned_view(previous_mask[..., 1], right_turn_deg)
     now = mask[..., 1]
-    still = (_IS_STRUCTURE[predicted] | _IS_STRUCTURE[now]) & ~_IS_LEFT_OUT[predicted] & ~_IS_LEFT_OUT[now]
+    still = (IS_STRUCTURE[predicted] | IS_STRUCTURE[now]) & ~_IS_LEFT_OUT[predicted] & ~_IS_LEFT_OUT[now]
     n = int(still.sum())
     if n == 0:
         return 1.0, 0.0

@@ -1,7 +1,8 @@
 """Reflexes over AGAP for what the mask alone does not tell it (``hievt-search``; not in the paper).
 
 AGAP sees only the mask, so once the target is out of it the policy has nothing to steer by but its LSTM's
-memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
+memory. Four reflexes, and a fifth that only ``hievt-search-progress`` uses, each measured on held-out
+seeds (docs/agap.md):
 
 - ``ExitSearch``: a target that left through a side of the image. Measured at 2.0 m/s, the shipped policy
   then turns at 0.6–0.9 of full rate and keeps driving forward, where the privileged teacher turns at full
@@ -25,6 +26,12 @@ memory. Four reflexes, each measured on held-out seeds (docs/agap.md):
   except for a target seen beyond the farthest goal, 600 cm: held behind a low obstacle, the tracker slides
   after six still views.)
 
+- ``ProgressTest`` (``hievt-search-progress`` only): a tracker that drove 2 s at full speed at a target it
+  saw ahead, with an obstacle within about 1 m in front all along, while the target's distance grew, made
+  no headway: the slide starts without waiting for still views, towards the side where that obstacle ends
+  nearer the middle of the view. The blocked-move test flags only 15 % of the forward steps on which the
+  tracker did not move (docs/agap.md, session 13); this test reads the target instead.
+
 ``SearchReflexes`` chains them for the agent.
 """
 
@@ -36,7 +43,7 @@ import numpy as np
 
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
 from uc_evt_bench.geometry import bbox_to_polar
-from uc_evt_bench.hievt.blocked import BlockedMoveTest
+from uc_evt_bench.hievt.blocked import IS_STRUCTURE, BlockedMoveTest
 from uc_evt_bench.task.goals import RHO_RANGE_CM
 from uc_evt_bench.world.camera import target_box
 
@@ -208,6 +215,64 @@ def keep_in_range(action: np.ndarray, box) -> np.ndarray:
     return action
 
 
+class ProgressTest:
+    """Did the last 2 s of full-forward driving at a target seen ahead, into an obstacle close ahead, make headway?
+
+    ``record(mask, box, action)`` after each step, ``no_headway(mask)`` before the next. A tracker that drives
+    at full speed at a target ahead closes on it unless the target walks faster than the tracker's top
+    speed, which the unseen scenes' user never does while more than 2.5 m ahead; if the box's distance
+    still grew, the tracker was held. FlexibleRoom's 2.0 m/s target does outrun it: asking for the obstacle
+    on every step, not only the last, kept the speed protocol at 168 of 180 held-out episodes, against 162.
+    Measured on held-out seeds (docs/agap.md, session 13): in 25 of 28 firings the tracker had covered at
+    most 0.9 m of the 2 m commanded.
+    """
+
+    WINDOW = 20  # steps (2 s)
+    MIN_FORWARD = 0.9  # the commands that count as full forward
+    MAX_BEARING_DEG = 25.0  # the target seen this near the heading on every step it was seen ...
+    MIN_SEEN = 16  # ... and seen on at least this many of the window's steps
+    GROWTH_CM = 50.0  # the box's distance grew by at least this (median of the last 5 against the first 5)
+    # An obstacle close ahead: structure in at least half of the bottom four rows of the middle 12 columns of
+    # a 64-pixel mask, the policy's input (its bottom row sees the floor 1.02 m ahead), on every step of it.
+    NEAR_ROWS, NEAR_COLUMNS, NEAR_SHARE = slice(60, 64), slice(26, 38), 0.5
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self._steps: list[tuple[float, tuple[float, float] | None]] = []  # (forward into an obstacle, box polar)
+
+    def record(self, mask: np.ndarray, box, action: np.ndarray) -> None:
+        forward = float(action[0]) if self._obstacle_ahead(mask) else 0.0
+        self._steps = (self._steps + [(forward, bbox_to_polar(box) if box is not None else None)])[-self.WINDOW:]
+
+    def no_headway(self, mask: np.ndarray) -> bool:
+        if len(self._steps) < self.WINDOW or any(forward < self.MIN_FORWARD for forward, _p in self._steps):
+            return False
+        seen = [polar for _f, polar in self._steps if polar is not None]
+        if len(seen) < self.MIN_SEEN or any(abs(theta) > self.MAX_BEARING_DEG for _rho, theta in seen):
+            return False
+        growth = np.median([rho for rho, _t in seen[-5:]]) - np.median([rho for rho, _t in seen[:5]])
+        return growth >= self.GROWTH_CM and self._obstacle_ahead(mask)
+
+    def _obstacle_ahead(self, mask: np.ndarray) -> bool:
+        return IS_STRUCTURE[mask[self.NEAR_ROWS, self.NEAR_COLUMNS, 1]].mean() >= self.NEAR_SHARE
+
+
+def nearer_free_side(mask: np.ndarray, fallback: float) -> float:
+    """-1 (left) or +1: the side on which the structure across the bottom row ends nearer the middle of the
+    view; ``fallback`` when both are as near (or neither ends)."""
+    row = IS_STRUCTURE[mask[-1, :, 1]]
+    half = row.size // 2
+    left = next((k for k in range(half) if not row[half - 1 - k]), None)
+    right = next((k for k in range(half) if not row[half + k]), None)
+    if left == right:
+        return fallback
+    if left is None or right is None:
+        return -1.0 if right is None else 1.0
+    return -1.0 if left < right else 1.0
+
+
 class WallSlide:
     """``reset()`` per episode, then ``action_for(mask, box, side)`` each step and ``moved(mask, action)``."""
 
@@ -218,15 +283,19 @@ class WallSlide:
     FAR_CONFIRM = 6
     SLIDE_STEPS = 15  # 1.5 s: 45° of turn
 
-    def __init__(self, hidden_only: bool = True, blocked_test: BlockedMoveTest | None = None):
+    def __init__(self, hidden_only: bool = True, blocked_test: BlockedMoveTest | None = None,
+                 progress_test: ProgressTest | None = None):
         # slide only while the target is out of the mask or seen beyond the farthest goal (measured: docs/agap.md)
         self.hidden_only = hidden_only
         self._looks_blocked = blocked_test or BlockedMoveTest()
+        self.progress_test = progress_test  # None: only still views start the slide
         self.reset()
 
     def reset(self) -> None:
-        self._last_mask, self._last_action = None, None
+        self._last_mask, self._last_action, self._box = None, None, None
         self.still_views, self.sliding, self.side = 0, 0, 1.0
+        if self.progress_test is not None:
+            self.progress_test.reset()
 
     def action_for(self, mask: np.ndarray, box, side: float) -> np.ndarray | None:
         """The slide's action (``side`` +1 turns right, -1 left), or None. ``box``: the mask's target box."""
@@ -237,13 +306,20 @@ class WallSlide:
             self.still_views = 0
         if self.sliding == 0 and self.still_views >= self.CONFIRM and self._may_slide(box):
             self.sliding, self.side = self.SLIDE_STEPS, side
+        if self.sliding == 0 and self.progress_test is not None and self.progress_test.no_headway(mask):
+            self.sliding, self.side = self.SLIDE_STEPS, nearer_free_side(mask, side)
+            self.progress_test.reset()
+        self._box = box
         if self.sliding == 0:
             return None
         self.sliding -= 1
         return np.array([1.0, self.side], dtype=np.float32)
 
     def moved(self, mask: np.ndarray, action: np.ndarray) -> None:
+        """The action taken from ``mask``, the view :meth:`action_for` was last given."""
         self._last_mask, self._last_action = mask, action
+        if self.progress_test is not None:
+            self.progress_test.record(mask, self._box, action)
 
     def _may_slide(self, box) -> bool:
         """Whether a blocked tracker may slide now, with the target's box ``box`` (None: out of the mask)."""
@@ -256,13 +332,14 @@ class SearchReflexes:
     """``reset()`` per episode, then ``act(mask, policy_action)`` each step: the action the tracker takes."""
 
     def __init__(self, exit_search: ExitSearch | None = None, hidden_seek: HiddenTargetSeek | None = None,
-                 range_guard: bool = True, wall_slide: WallSlide | bool = True):
+                 range_guard: bool = True, wall_slide: WallSlide | bool = True, progress_test: bool = False):
         shared = BlockedMoveTest()  # the seek and the slide ask it the same question each step
         self.exit_search = exit_search or ExitSearch()
         self.hidden_seek = hidden_seek or HiddenTargetSeek(shared)
         self.range_guard = range_guard
-        # True: the default slide; False: none
-        self.wall_slide = WallSlide(blocked_test=shared) if wall_slide is True else wall_slide or None
+        # True: the default slide (with the progress test if asked); False: none
+        self.wall_slide = (WallSlide(blocked_test=shared, progress_test=ProgressTest() if progress_test else None)
+                           if wall_slide is True else wall_slide or None)
 
     def reset(self) -> None:
         self.exit_search.reset()
