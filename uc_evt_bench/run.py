@@ -34,7 +34,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="parallel episodes (default: all cores)")
     p.add_argument("--executor", default="process", choices=list(EXECUTORS),
                    help="process pool (default), serial (this process) or ray (RAY_ADDRESS, else local)")
-    p.add_argument("--out", type=Path, default=Path("results.json"), help="results file; an existing one is resumed")
+    p.add_argument("--out", type=Path, default=Path("results.json"),
+                   help="results file (gzip-compressed when the name ends in .gz); an existing one is resumed")
     p.add_argument("--overwrite", action="store_true", help="start afresh instead of resuming --out")
     p.add_argument("--env-kwargs", default=None, help='extra env arguments as JSON, e.g. \'{"max_steps": 100}\'')
     timing = p.add_mutually_exclusive_group()

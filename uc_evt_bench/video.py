@@ -8,13 +8,12 @@ goal box (red) and the target box (yellow), the top-down map, and the
 instruction in force as a caption. MP4 through OpenCV, GIF through Pillow.
 
     python -m uc_evt_bench.video --agent bbox-pid --scenes FlexibleRoom --episodes 0,1 --out videos/
-    python -m uc_evt_bench.video --agent bbox-pid --episodes 0-4 --no-mp4 --trace leaderboard/bbox-pid/traces.json
+    python -m uc_evt_bench.video --agent bbox-pid --episodes 0-4 --no-mp4 --trace leaderboard/bbox-pid/traces.json.gz
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Callable
@@ -25,6 +24,7 @@ import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.envs.tracking_env import DT_S
+from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.episode import Clock, run_episode
@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     agent = build(spec)
     stored = {}
     if args.results:
-        stored = {record_id(r): r for r in json.loads(args.results.read_text())["episodes"]}
+        stored = {record_id(r): r for r in read_json(args.results)["episodes"]}
     gif_range = [int(v) for v in args.gif_steps.split(":")] if args.gif_steps else [0, MAX_EPISODE_STEPS]
     traces, failed = [], 0
     for job in jobs:
@@ -190,9 +190,8 @@ def main(argv: list[str] | None = None) -> int:
               + ("" if old is None else "  (matches the results file)" if same else
                  f"  DIFFERS from the results file: {old['length']}, {old['return']:.2f}"), file=sys.stderr)
     if args.trace:
-        args.trace.parent.mkdir(parents=True, exist_ok=True)
         doc = {"trace_version": TRACE_VERSION, "agent": spec.spec, "episodes": traces}
-        args.trace.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        write_json(args.trace, doc, separators=(",", ":"))  # gzip-compressed when the name ends in .gz
     return 1 if failed else 0
 
 

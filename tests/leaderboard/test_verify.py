@@ -5,6 +5,7 @@ import json
 import pytest
 
 from conftest import edit, metadata
+from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.verify import verify
 
@@ -170,3 +171,32 @@ def test_end_reasons_must_fit_the_length_but_a_loss_may_end_the_last_step(board,
     assert _check_record({**record, "length": horizon - 1, "end_reason": "collision"}, "r") == []
     problems = _check_record({**record, "length": horizon - 1, "end_reason": "max_steps"}, "r")
     assert [p.what for p in problems] == [f"end_reason 'max_steps' does not fit length {horizon - 1} of {horizon}"]
+
+
+def gzip_results(sub, protocol: str = "main"):
+    """Store one of a submission's results files gzip-compressed, as the repository's own entries are."""
+    doc = json.loads((sub / f"{protocol}.json").read_text())
+    (sub / f"{protocol}.json").unlink()
+    write_json(sub / f"{protocol}.json.gz", doc, indent=1)
+    edit(sub / "submission.json", lambda m: m["results"].update({protocol: f"{protocol}.json.gz"}))
+
+
+def test_a_gzip_compressed_results_file_is_verified_and_replayed_like_a_plain_one(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    gzip_results(sub)
+    report = verify(sub, replays=2, replay_seed=0)
+    assert report.accepted, report.summary()
+    assert any("main.json.gz: replayed episodes" in n for n in report.notes)
+    edit_gz = sub / "main.json.gz"
+    doc = read_json(edit_gz)
+    doc["aggregates"]["UCEVT-FlexibleRoom-v0"]["SR"] = 0.99
+    write_json(edit_gz, doc)
+    assert "main.json.gz: aggregates['UCEVT-FlexibleRoom-v0'].SR: reported 0.99, recomputed 1.0" in reasons(sub)
+
+
+def test_a_truncated_gzip_results_file_is_rejected_as_unreadable(board, copy_of):
+    sub = copy_of(board / "bbox-pid")
+    gzip_results(sub)
+    raw = (sub / "main.json.gz").read_bytes()
+    (sub / "main.json.gz").write_bytes(raw[: len(raw) // 2])
+    assert "main.json.gz: not readable JSON" in reasons(sub)

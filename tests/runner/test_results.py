@@ -5,6 +5,7 @@ import os
 
 import pytest
 
+from uc_evt_bench.jsonfile import read_json
 from uc_evt_bench.runner.protocols import make_jobs
 from uc_evt_bench.runner.results import SIMD_LEVELS, ResultsFile, ResultsMismatch, cpu_kind, deterministic_view
 
@@ -54,3 +55,30 @@ def test_a_results_file_records_the_cpu_kind_it_was_made_on(tmp_path):
     results.save()
     results.close()
     assert json.loads((tmp_path / "r.json").read_text())["versions"]["cpu"] == f"{model}, {widest}"
+
+
+def saved_with_one_episode(path):
+    """A results file at ``path`` holding the first of JOBS' two episodes."""
+    first = ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
+    first.add(record(10), 1.0)
+    first.save()
+    first.close()
+    return path
+
+
+def test_a_gz_results_file_is_written_compressed_and_resumed(tmp_path):
+    path = saved_with_one_episode(tmp_path / "main.json.gz")
+    assert path.read_bytes()[:2] == b"\x1f\x8b"  # gzip's magic number
+    resumed = ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
+    assert resumed.done() == {("UCEVT-FlexibleRoom-v0", "default", 10)}
+    resumed.add(record(11), 2.0)
+    resumed.close()
+    assert [r["seed"] for r in read_json(path)["episodes"]] == [10, 11]
+
+
+def test_a_truncated_gz_results_file_is_refused_not_overwritten(tmp_path):
+    path = saved_with_one_episode(tmp_path / "main.json.gz")
+    path.write_bytes(path.read_bytes()[:40])
+    with pytest.raises(ResultsMismatch, match="exists but is not a readable results file"):
+        ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
+    assert len(path.read_bytes()) == 40

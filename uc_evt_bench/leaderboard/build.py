@@ -87,7 +87,7 @@ def readme(subs: list[Submission], by_protocol: dict[str, list[tables.Entry]], p
     out += ["## Goal switch", "",
             "Pixel distance between the centre of the target's mask box and the centre of the goal box around each "
             "instruction switch (the paper's figure \"tracker_output\"), median and interquartile band over the "
-            "switches of the episodes each submission traced (`traces.json`, replayed from their seeds by "
+            "switches of the episodes each submission traced (its traces file, replayed from their seeds by "
             "`python -m uc_evt_bench.video --trace`).", "", f"![goal-switch trace]({PLOTS['goal_switch']})", "",
             "## Submissions", "", submissions_table(subs), "",
             f"All figures as CSV: [{CSV}]({CSV}).", ""]

@@ -1,7 +1,7 @@
 """The shapes a submission must have: its metadata file and the runner's results file, checked key by key.
 
 A submission is a folder holding ``submission.json`` (:data:`METADATA_FIELDS`)
-and one results file per protocol it ran, as written by
+and one results file per protocol it ran (gzip-compressed when its name ends in ``.gz``), as written by
 ``python -m uc_evt_bench.run`` (docs/runner.md, ``schema_version``
 :data:`uc_evt_bench.runner.results.SCHEMA_VERSION`), and optionally a
 ``traces.json`` written by ``python -m uc_evt_bench.video --trace``.
@@ -14,6 +14,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from uc_evt_bench import jsonfile
 from uc_evt_bench.runner.protocols import PROTOCOLS
 from uc_evt_bench.runner.results import SCHEMA_VERSION
 
@@ -31,7 +32,7 @@ METADATA_FIELDS: dict[str, tuple[tuple, bool, str]] = {
     "model": ((str, type(None)), True, "the language model and/or weights it uses (null if none)"),
     "package_version": ((str,), True, "the uc-evt-bench version the results were made with"),
     "agent": ((str, type(None)), True, "the --agent spec that replays it (a registered name or module:Class)"),
-    "results": ((dict,), True, "protocol -> results file in this folder, e.g. {\"main\": \"main.json\"}"),
+    "results": ((dict,), True, "protocol -> results file in this folder, e.g. {\"main\": \"main.json.gz\"}"),
     "partial": ((bool,), False, "true if a run is shorter than the full protocol (shown, never ranked)"),
     "traces": ((str, type(None)), False, "a traces file in this folder (goal-switch plot), or null"),
     "replays_on_any_cpu": ((bool,), False, "true if the agent's episodes replay identically on every CPU kind (no "
@@ -82,10 +83,10 @@ def check_keys(obj, keys: dict[str, tuple], where: str) -> list[Problem]:
 
 def read_json(path: Path, where: str) -> tuple[object | None, list[Problem]]:
     try:
-        return json.loads(Path(path).read_text()), []
+        return jsonfile.read_json(path), []
     except FileNotFoundError:
         return None, [Problem(where, "file not found")]
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+    except jsonfile.READ_ERRORS as e:
         return None, [Problem(where, f"not readable JSON: {e}")]
 
 

@@ -12,7 +12,6 @@ drop it and two runs with one seed compare equal.
 from __future__ import annotations
 
 import datetime as _dt
-import json
 import os
 import platform
 import sys
@@ -21,6 +20,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Iterable
 
+from uc_evt_bench.jsonfile import READ_ERRORS, read_json, write_json
 from uc_evt_bench.runner.episode import TIMING_KEY
 from uc_evt_bench.runner.metrics import aggregate
 from uc_evt_bench.runner.protocols import EpisodeJob
@@ -97,8 +97,8 @@ class ResultsFile:
 
     def _resume(self) -> None:
         try:
-            doc = json.loads(self.path.read_text())
-        except (OSError, json.JSONDecodeError) as e:
+            doc = read_json(self.path)
+        except READ_ERRORS as e:
             raise ResultsMismatch(f"{self.path} exists but is not a readable results file ({e}); "
                                   "pass --overwrite or another --out") from None
         for key in ("schema_version", "agent", "run", "versions"):
@@ -166,8 +166,5 @@ class ResultsFile:
 
     def save(self) -> None:
         """Rewrite the file atomically: a reader or a resumed run never sees it half-written."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text(json.dumps(self.document(), indent=1))
-        os.replace(tmp, self.path)
+        write_json(self.path, self.document(), indent=1)  # gzip-compressed when the name ends in .gz
         self._saved_at = time.monotonic()

@@ -36,8 +36,9 @@ def markdown_table(docs: list[dict]) -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":  # python -m uc_evt_bench.runner.table leaderboard/*/main.json
-    import json
+if __name__ == "__main__":  # python -m uc_evt_bench.runner.table leaderboard/*/main.json.gz
     import sys
 
-    print(markdown_table([json.loads(open(p).read()) for p in sys.argv[1:]]))
+    from uc_evt_bench.jsonfile import read_json
+
+    print(markdown_table([read_json(p) for p in sys.argv[1:]]))
