@@ -31,6 +31,10 @@ class BackendError(RuntimeError):
     """A backend gave no usable answer; the message says why."""
 
 
+class BackendUnreachable(BackendError):
+    """No server answers at the backend's address at all (not a timeout, not an error answer)."""
+
+
 def user_message(instruction: str, current_bbox: Box) -> str:
     """The [input:] block of the paper's prompt example."""
     box = ", ".join(f"{v:.2f}" for v in current_bbox)
@@ -95,10 +99,14 @@ class OpenAIChatBackend:
 
     def complete(self, instruction: str, current_bbox: Box) -> str:
         """The assistant's reply text."""
+        return self.chat([{"role": "system", "content": SYSTEM_PROMPT},
+                          {"role": "user", "content": user_message(instruction, current_bbox)}])
+
+    def chat(self, messages: list[dict]) -> str:
+        """The assistant's reply text to ``messages`` (also the ``vlm`` baseline's, with its own prompt)."""
         body = json.dumps({
             "model": self.model,
-            "messages": [{"role": "system", "content": SYSTEM_PROMPT},
-                         {"role": "user", "content": user_message(instruction, current_bbox)}],
+            "messages": messages,
             "temperature": self.temperature,
             "max_tokens": self.max_tokens,
         }).encode()
@@ -117,7 +125,7 @@ class OpenAIChatBackend:
         except urllib.error.URLError as exc:
             if isinstance(exc.reason, (TimeoutError, socket.timeout)):
                 raise BackendError(f"{self.base_url} gave no answer within {self.timeout_s:g} s") from None
-            raise BackendError(f"cannot reach {self.base_url}: {exc.reason}") from None
+            raise BackendUnreachable(f"cannot reach {self.base_url}: {exc.reason}") from None
         try:
             return json.loads(payload)["choices"][0]["message"]["content"]
         except (ValueError, KeyError, IndexError, TypeError):
