@@ -98,7 +98,8 @@ class HIEVTExitSearchAgent(HIEVTAgent):
 
 class HIEVTProgressSearchAgent(HIEVTAgent):
     """``hievt-search-progress``: ``hievt-search`` whose wall slide also starts on the progress test
-    (``uc_evt_bench.hievt.search.ProgressTest``; measured in docs/agap.md, session 13, not on the leaderboard)."""
+    (``uc_evt_bench.hievt.search.ProgressTest``; measured in docs/agap.md, session 13; on the leaderboard since
+    session 14)."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True))
