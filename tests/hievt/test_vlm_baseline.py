@@ -9,7 +9,7 @@ from baselines.vlm import ACTIONS, SYSTEM_PROMPT, VLMAgent, action_from_reply
 from uc_evt_bench.geometry import clip_bbox, polar_to_bbox
 from uc_evt_bench.hievt.llm import BackendUnreachable, OpenAIChatBackend
 from uc_evt_bench.runner.episode import make_env, run_episode
-from uc_evt_bench.runner.loading import resolve
+from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import make_jobs
 
 
@@ -42,12 +42,13 @@ def test_each_step_asks_with_the_papers_prompt_and_the_two_boxes(chat_server):
         "Target bounding box: none (the target is not in view)")
 
 
-@pytest.mark.parametrize("reply, name", [("move forward", "move forward"), ("Turn Right.", "turn right"),
-                                         ("I would turn left, but: [output:] [stop]", "stop"),
-                                         ("Move backward", "move backward")])
-def test_the_last_action_name_in_the_reply_is_taken(reply, name):
+@pytest.mark.parametrize("reply, name, rate", [("move forward", "move forward", (1.0, 0.0)),
+                                               ("Turn Right.", "turn right", (0.5, 1.0)),
+                                               ("I would turn left, but: [output:] [stop]", "stop", (0.0, 0.0)),
+                                               ("Move backward", "move backward", (-1.0, 0.0))])
+def test_the_last_action_name_in_the_reply_is_taken(reply, name, rate):
     assert action_from_reply(reply) == name
-    assert ACTIONS[name] in {(1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (0.5, -1.0), (0.5, 1.0)}
+    assert ACTIONS[name] == rate  # [linear, angular]; a turn drives at half speed (0.25 m per 15°)
 
 
 @pytest.mark.parametrize("mode, reply, why", [("good", "Sure, here you go.", "names none of"),
@@ -76,9 +77,9 @@ def test_the_runner_plays_a_registered_vlm_episode_against_the_server(chat_serve
     chat_server.reply = "move forward"
     monkeypatch.setenv("HIEVT_OPENAI_BASE_URL", chat_server.base_url)
     spec = resolve("vlm")
-    assert spec.spec == "vlm"
+    assert spec.target == "baselines.vlm:VLMAgent"
     job = make_jobs("main", "FlexibleRoom", 1, env_kwargs=(("max_steps", 20),))[0]
-    agent = VLMAgent()
+    agent = build(spec)  # as the runner makes it: settings from the environment
     record = run_episode(agent, "vlm", make_env(job), job)
     assert len(chat_server.requests) == record["length"]  # one request per step
     assert record["length"] >= 1 and agent.failures == []
