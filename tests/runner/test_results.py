@@ -82,3 +82,15 @@ def test_a_truncated_gz_results_file_is_refused_not_overwritten(tmp_path):
     with pytest.raises(ResultsMismatch, match="exists but is not a readable results file"):
         ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
     assert len(path.read_bytes()) == 40
+    assert not path.with_name("main.json.gz.lock").exists()  # the refusal released its lock
+
+
+def test_a_run_with_other_settings_is_refused_and_leaves_the_file_free(tmp_path):
+    path = saved_with_one_episode(tmp_path / "r.json")
+    with pytest.raises(ResultsMismatch, match="different 'run'"):
+        ResultsFile(path, {"spec": "x"}, {"protocol": "speed"}, JOBS)
+    assert not (tmp_path / "r.json.lock").exists()
+    # the right settings resume it at once: the refused opening holds no lock
+    resumed = ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
+    assert resumed.done() == {("UCEVT-FlexibleRoom-v0", "default", 10)}
+    resumed.close()

@@ -93,7 +93,11 @@ class ResultsFile:
         self._lock = None
         self.lock()
         if self.path.exists() and not overwrite:
-            self._resume()
+            try:
+                self._resume()
+            except ResultsMismatch:
+                self.close()  # a refused file leaves no lock file behind
+                raise
 
     def _resume(self) -> None:
         try:
