@@ -62,3 +62,23 @@ def test_ensembled_rl_and_the_ablations_are_registered_agents():
     assert resolve("hievt-vector-goal").target == "uc_evt_bench.hievt.ablations:HIEVTVectorGoal"
     assert resolve("hievt-no-reward-regression").target == "uc_evt_bench.hievt.ablations:HIEVTNoRewardRegression"
     assert resolve("hievt-polar-reward").target == "uc_evt_bench.hievt.ablations:HIEVTPolarReward"
+
+
+def test_each_ablation_ships_its_own_weights_with_the_goal_input_its_name_says():
+    from uc_evt_bench.assets import ASSETS
+    from uc_evt_bench.data.records import goal_box
+    from uc_evt_bench.hievt.agap import load_policy
+
+    weights = ASSETS / "weights"
+    files = {"hievt": "agap_flexibleroom.pt", "vector-goal": "agap_flexibleroom_vector_goal.pt",
+             "no-reward-regression": "agap_flexibleroom_no_reward_regression.pt",
+             "polar-reward": "agap_flexibleroom_polar_reward.pt"}
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[20:44, 36:44] = 255  # a white target a little right of the centre
+    actions = {}
+    for name, file in files.items():
+        policy = load_policy(weights / file)
+        assert policy.cfg.goal_input == ("vector" if name == "vector-goal" else "image"), name
+        policy.reset()
+        actions[name] = tuple(np.round(policy.act(mask, goal_box(350, -20)), 6))
+    assert len(set(actions.values())) == 4, actions  # four different networks, not one file shipped twice

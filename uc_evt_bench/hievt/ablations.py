@@ -5,10 +5,11 @@
 - ``hievt-no-reward-regression``: no auxiliary reward head loss (``--aux-weight 0``);
 - ``hievt-polar-reward``: trained on the env's rho/theta reward instead of the IoU reward (``--reward polar``).
 
-Seed, batch size, learning rate, dataset (``noisy-pid-speeds-v0``, the target at 0.5–2.0 m/s) and aligner
-are those of the shipped ``hievt``; each was trained for 2,000 updates and stored as float16
-(``uc_evt_bench.hievt.agap.compact``), so compare them with ``hievt`` at update 2,000 of the shipped run,
-stored the same way (README, "Table 3"), not with the shipped weights (8,000 updates).
+Each is the shipped ``hievt``'s recipe with that one change: the same dataset (``noisy-pid-speeds-v0``, the
+target at 0.5–2.0 m/s), seed, batch size, learning rate and random shift (``--shift-px 4``), 4,000 updates,
+stored as float16 (``uc_evt_bench.hievt.agap.compact``), and the same aligner. So each compares with the
+``hievt`` row itself (README, "Table 3"; docs/agap.md has the commands). Until session 15 they were
+2,000-update runs without the shift, compared with a reference of that recipe that was never shipped.
 """
 
 from __future__ import annotations
