@@ -84,6 +84,38 @@ def test_a_submission_that_replays_on_any_cpu_is_held_to_its_record_on_another_c
     assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
 
 
+def _parted_on_another_cpu(board, copy_of, cpu, mkl_cbwr):
+    """bbox-pid's submission with one return edited, recorded as made on ``cpu`` under ``mkl_cbwr``."""
+    sub = copy_of(board / "bbox-pid")
+    edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
+                                       d["versions"].update(cpu=cpu, mkl_cbwr=mkl_cbwr)), recompute=True)
+    return sub
+
+
+def test_a_file_made_with_mkl_compatible_is_held_to_its_record_on_any_x86_cpu(board, copy_of, monkeypatch):
+    # MKL's COMPATIBLE branch rounds the same on every x86 CPU, so a parted replay is a problem there
+    monkeypatch.setenv("MKL_CBWR", "COMPATIBLE")
+    sub = _parted_on_another_cpu(board, copy_of, "Another CPU, avx2", "COMPATIBLE")
+    text = reasons(sub, replays=100, replay_seed=0)
+    assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
+
+
+def test_a_file_made_with_mkl_compatible_is_a_note_when_verify_runs_without_it(board, copy_of, monkeypatch):
+    monkeypatch.delenv("MKL_CBWR", raising=False)
+    report = verify(_parted_on_another_cpu(board, copy_of, "Another CPU, avx2", "COMPATIBLE"), replays=100,
+                    replay_seed=0)
+    assert report.accepted, report.summary()
+    parted = [n for n in report.notes if "not counted" in n]
+    assert len(parted) == 1 and "; made with MKL_CBWR=COMPATIBLE, replayed with (unset), so not counted" in parted[0]
+
+
+def test_mkl_compatible_counts_only_between_x86_cpus(board, copy_of, monkeypatch):
+    monkeypatch.setenv("MKL_CBWR", "COMPATIBLE")  # an ARM CPU has no MKL: its kind lists no SSE/AVX level
+    report = verify(_parted_on_another_cpu(board, copy_of, "Apple M2, no SIMD flags", "COMPATIBLE"), replays=100,
+                    replay_seed=0)
+    assert report.accepted and sum("not counted" in n for n in report.notes) == 1, report.summary()
+
+
 def test_replays_on_any_cpu_must_be_true_or_false(board, copy_of):
     sub = copy_of(board / "bbox-pid")
     edit(sub / "submission.json", lambda m: m.update(replays_on_any_cpu="yes"))

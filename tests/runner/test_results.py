@@ -7,7 +7,8 @@ import pytest
 
 from uc_evt_bench.jsonfile import read_json
 from uc_evt_bench.runner.protocols import make_jobs
-from uc_evt_bench.runner.results import SIMD_LEVELS, ResultsFile, ResultsMismatch, cpu_kind, deterministic_view
+from uc_evt_bench.runner.results import (SIMD_LEVELS, ResultsFile, ResultsMismatch, cpu_kind, deterministic_view,
+                                         is_x86_kind, package_versions)
 
 JOBS = make_jobs("main", "FlexibleRoom", episodes=2, seed=10)
 
@@ -94,3 +95,15 @@ def test_a_run_with_other_settings_is_refused_and_leaves_the_file_free(tmp_path)
     resumed = ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
     assert resumed.done() == {("UCEVT-FlexibleRoom-v0", "default", 10)}
     resumed.close()
+
+
+def test_the_blas_mode_is_recorded_only_when_set(monkeypatch):
+    monkeypatch.delenv("MKL_CBWR", raising=False)
+    assert "mkl_cbwr" not in package_versions()  # files made without it keep the header they always had
+    monkeypatch.setenv("MKL_CBWR", " compatible ")
+    assert package_versions()["mkl_cbwr"] == "COMPATIBLE"
+
+
+def test_x86_cpu_kinds_are_those_that_list_an_sse_or_avx_level():
+    assert is_x86_kind("Intel(R) Xeon(R) Processor, avx512f") and is_x86_kind("AMD EPYC 7B13, avx2")
+    assert not is_x86_kind("Apple M2, no SIMD flags") and not is_x86_kind("arm64") and not is_x86_kind(None)

@@ -12,10 +12,12 @@
 4. Replay (when the agent can be loaded here): a random sample of episodes is
    played again from its seed; length, end reason and schedule must be
    identical and the return equal within ``RETURN_TOLERANCE``. That holds on
-   the CPU kind the file was made on (``versions.cpu``). On another kind, or
-   where the file does not say, a network's float rounding may differ and a
-   trajectory part from its record: a replay that differs is then a note, not
-   a problem, unless ``submission.json`` says ``"replays_on_any_cpu": true``.
+   the CPU kind the file was made on (``versions.cpu``), and on any x86 CPU for
+   a file made with ``MKL_CBWR=COMPATIBLE`` (``versions.mkl_cbwr``) when verify
+   runs with it too. Otherwise, or where the file does not say, a network's
+   float rounding may differ and a trajectory part from its record: a replay
+   that differs is then a note, not a problem, unless ``submission.json`` says
+   ``"replays_on_any_cpu": true``.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from uc_evt_bench.runner.executors import EpisodeWorker
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.metrics import aggregate
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, make_jobs
-from uc_evt_bench.runner.results import cpu_kind, record_id
+from uc_evt_bench.runner.results import blas_mode, cpu_kind, is_x86_kind, record_id
 
 AGGREGATE_TOLERANCE = 1e-9  # relative: the aggregates are recomputed by the same code from the same numbers
 AGGREGATE_FIELDS = ("n", "AR", "EL", "SR", "AR_ci", "EL_ci", "SR_ci")
@@ -234,11 +236,22 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
         for env in worker.envs.values():
             env.close()
     notes = [f"{where}: replayed episodes {picked} with agent {spec_text!r}"]
-    made_on, here = doc["versions"].get("cpu"), cpu_kind()
-    if made_on == here or sub.meta.get("replays_on_any_cpu", False):
+    if same_arithmetic(doc["versions"]) or sub.meta.get("replays_on_any_cpu", False):
         return out + parted, notes
-    return out, notes + [f"{p} (made on CPU {made_on or '(not recorded)'}, replayed on {here}, so not counted)"
-                         for p in parted]
+    made_on, mode = doc["versions"].get("cpu"), doc["versions"].get("mkl_cbwr")
+    why = f"made on CPU {made_on or '(not recorded)'}, replayed on {cpu_kind()}"
+    if mode != blas_mode():
+        why += f"; made with MKL_CBWR={mode or '(unset)'}, replayed with {blas_mode() or '(unset)'}"
+    return out, notes + [f"{p} ({why}, so not counted)" for p in parted]
+
+
+def same_arithmetic(versions: dict) -> bool:
+    """Whether a network here rounds as it did where the file was made: the same CPU kind and BLAS mode, or
+    any two x86 CPUs with MKL held to its COMPATIBLE branch (``results.blas_mode``)."""
+    made_on, mode = versions.get("cpu"), versions.get("mkl_cbwr")
+    if mode != blas_mode():
+        return False
+    return made_on == cpu_kind() or (mode == "COMPATIBLE" and is_x86_kind(made_on) and is_x86_kind(cpu_kind()))
 
 
 def verify(folder: Path, replays: int = 3, replay_seed: int | None = None) -> Report:

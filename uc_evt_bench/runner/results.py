@@ -57,8 +57,25 @@ def cpu_kind() -> str:
     return f"{model}, {next((level for level in SIMD_LEVELS if level in flags), 'no SIMD flags')}"
 
 
+def is_x86_kind(kind: str | None) -> bool:
+    """Whether a ``cpu_kind()`` string names an x86 CPU (one that lists an SSE/AVX level)."""
+    return bool(kind) and any(kind.endswith(", " + level) for level in SIMD_LEVELS)
+
+
+def blas_mode() -> str | None:
+    """``MKL_CBWR``, the branch MKL is told to keep to on every CPU, or None when it picks by the CPU.
+
+    Torch's CPU matrix products run in MKL, whose kernels follow the instruction set: the shipped policy's
+    actions differ in their last bits with MKL held to AVX2 or SSE4.2 from those it gives on AVX-512, and one
+    such bit parts a trajectory for good. With ``MKL_CBWR=COMPATIBLE`` they were bit-identical in all three
+    (docs/leaderboard.md). MKL reads the variable at its first call, so it must be set before torch computes.
+    """
+    return os.environ.get("MKL_CBWR", "").strip().upper() or None
+
+
 def package_versions() -> dict[str, str | None]:
-    """The interpreter, the packages a result depends on, and the CPU kind (see ``SIMD_LEVELS``)."""
+    """The interpreter, the packages a result depends on, the CPU kind (see ``SIMD_LEVELS``) and, when set,
+    the BLAS mode (``blas_mode``)."""
     out: dict[str, str | None] = {"python": platform.python_version()}
     for name in VERSIONED:
         try:
@@ -66,6 +83,8 @@ def package_versions() -> dict[str, str | None]:
         except PackageNotFoundError:
             out[name] = None
     out["cpu"] = cpu_kind()
+    if blas_mode():  # only when set, so files made without it keep their header (and resume)
+        out["mkl_cbwr"] = blas_mode()
     return out
 
 

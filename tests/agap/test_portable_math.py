@@ -1,0 +1,56 @@
+"""MKL_CBWR=COMPATIBLE: the shipped policy's actions bit for bit the same whatever instruction set MKL may use.
+
+Each case is a fresh interpreter, since MKL reads its settings at its first call. ``MKL_ENABLE_INSTRUCTIONS``
+holds MKL to an older instruction set, which is how this one machine stands in for an AVX2 or SSE4.2 CPU.
+"""
+
+import os
+import platform
+import subprocess
+import sys
+
+import pytest
+
+torch = pytest.importorskip("torch")
+pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64") or not torch.backends.mkl.is_available(),
+                                reason="MKL's instruction sets are an x86 matter")
+
+# 120 steps of a synthetic target walking across the view and nearer, through the shipped policy (LSTM carried)
+ACTIONS = """
+import hashlib, numpy as np
+from uc_evt_bench.data.records import goal_box
+from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
+from uc_evt_bench.hievt.agap import load_policy
+policy = load_policy(DEFAULT_WEIGHTS)
+policy.reset()
+out = []
+for t in range(120):
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[40:, :] = (96, 96, 96)                      # floor-coloured band of another category
+    h = 8 + t // 10
+    x = 4 + (t * 7) % 50
+    mask[30 - h // 2:30 + h // 2, x:x + h // 3 + 1] = 255  # the target, white
+    out.append(policy.act(mask, goal_box(350, -20)))
+print(hashlib.sha1(np.asarray(out, np.float32).tobytes()).hexdigest())
+"""
+
+
+def actions_digest(**env) -> str:
+    full = {k: v for k, v in os.environ.items() if not k.startswith("MKL_")}
+    full.update(OMP_NUM_THREADS="1", **env)
+    done = subprocess.run([sys.executable, "-c", ACTIONS], env=full, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout.strip().splitlines()[-1]
+
+
+def test_mkl_compatible_gives_the_same_actions_on_every_instruction_set():
+    digests = {isa: actions_digest(MKL_CBWR="COMPATIBLE", **({"MKL_ENABLE_INSTRUCTIONS": isa} if isa else {}))
+               for isa in ("", "AVX2", "SSE4_2")}
+    assert len(set(digests.values())) == 1, digests
+
+
+@pytest.mark.skipif("avx512f" not in open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else True,
+                    reason="needs an AVX-512 CPU to compare with AVX2")
+def test_without_it_an_avx2_cpu_rounds_the_policy_differently():
+    # why the mode exists: MKL's AVX-512 and AVX2 kernels give other last bits, which part trajectories
+    assert actions_digest() != actions_digest(MKL_ENABLE_INSTRUCTIONS="AVX2")
