@@ -116,6 +116,18 @@ def test_mkl_compatible_counts_only_between_x86_cpus(board, copy_of, monkeypatch
     assert report.accepted and sum("not counted" in n for n in report.notes) == 1, report.summary()
 
 
+def test_mkl_held_to_another_instruction_set_on_the_same_cpu_is_a_note(board, copy_of, monkeypatch):
+    # MKL_ENABLE_INSTRUCTIONS=AVX2 on this CPU rounds as an AVX2 CPU would: another kind in all but name
+    monkeypatch.delenv("MKL_CBWR", raising=False)
+    monkeypatch.setenv("MKL_ENABLE_INSTRUCTIONS", "AVX2")
+    from uc_evt_bench.runner.results import cpu_kind
+    sub = _parted_on_another_cpu(board, copy_of, cpu_kind(), None)
+    report = verify(sub, replays=100, replay_seed=0)
+    assert report.accepted, report.summary()
+    parted = [n for n in report.notes if "not counted" in n]
+    assert len(parted) == 1 and "; made with MKL_ENABLE_INSTRUCTIONS=(unset), replayed with AVX2, so" in parted[0]
+
+
 def test_replays_on_any_cpu_must_be_true_or_false(board, copy_of):
     sub = copy_of(board / "bbox-pid")
     edit(sub / "submission.json", lambda m: m.update(replays_on_any_cpu="yes"))

@@ -100,8 +100,11 @@ def test_a_run_with_other_settings_is_refused_and_leaves_the_file_free(tmp_path)
 def test_the_blas_mode_is_recorded_only_when_set(monkeypatch):
     monkeypatch.delenv("MKL_CBWR", raising=False)
     assert "mkl_cbwr" not in package_versions()  # files made without it keep the header they always had
+    monkeypatch.delenv("MKL_ENABLE_INSTRUCTIONS", raising=False)
+    assert "mkl_instructions" not in package_versions()
     monkeypatch.setenv("MKL_CBWR", " compatible ")
-    assert package_versions()["mkl_cbwr"] == "COMPATIBLE"
+    monkeypatch.setenv("MKL_ENABLE_INSTRUCTIONS", "avx2")
+    assert package_versions()["mkl_cbwr"] == "COMPATIBLE" and package_versions()["mkl_instructions"] == "AVX2"
 
 
 def test_x86_cpu_kinds_are_those_that_list_an_sse_or_avx_level():

@@ -38,7 +38,7 @@ from uc_evt_bench.runner.executors import EpisodeWorker
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.metrics import aggregate
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, make_jobs
-from uc_evt_bench.runner.results import blas_mode, cpu_kind, is_x86_kind, record_id
+from uc_evt_bench.runner.results import blas_mode, cpu_kind, is_x86_kind, mkl_instructions, record_id
 
 AGGREGATE_TOLERANCE = 1e-9  # relative: the aggregates are recomputed by the same code from the same numbers
 AGGREGATE_FIELDS = ("n", "AR", "EL", "SR", "AR_ci", "EL_ci", "SR_ci")
@@ -242,6 +242,9 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
     why = f"made on CPU {made_on or '(not recorded)'}, replayed on {cpu_kind()}"
     if mode != blas_mode():
         why += f"; made with MKL_CBWR={mode or '(unset)'}, replayed with {blas_mode() or '(unset)'}"
+    elif doc["versions"].get("mkl_instructions") != mkl_instructions():
+        why += (f"; made with MKL_ENABLE_INSTRUCTIONS={doc['versions'].get('mkl_instructions') or '(unset)'}, "
+                f"replayed with {mkl_instructions() or '(unset)'}")
     return out, notes + [f"{p} ({why}, so not counted)" for p in parted]
 
 
@@ -251,7 +254,9 @@ def same_arithmetic(versions: dict) -> bool:
     made_on, mode = versions.get("cpu"), versions.get("mkl_cbwr")
     if mode != blas_mode():
         return False
-    return made_on == cpu_kind() or (mode == "COMPATIBLE" and is_x86_kind(made_on) and is_x86_kind(cpu_kind()))
+    if mode == "COMPATIBLE":  # one branch whatever instruction set MKL may use
+        return made_on == cpu_kind() or (is_x86_kind(made_on) and is_x86_kind(cpu_kind()))
+    return made_on == cpu_kind() and versions.get("mkl_instructions") == mkl_instructions()
 
 
 def verify(folder: Path, replays: int = 3, replay_seed: int | None = None) -> Report:

@@ -73,6 +73,12 @@ def blas_mode() -> str | None:
     return os.environ.get("MKL_CBWR", "").strip().upper() or None
 
 
+def mkl_instructions() -> str | None:
+    """``MKL_ENABLE_INSTRUCTIONS``, a cap on the instruction set MKL may use (it changes MKL's rounding as a
+    CPU of that level would, unless ``MKL_CBWR=COMPATIBLE``), or None."""
+    return os.environ.get("MKL_ENABLE_INSTRUCTIONS", "").strip().upper() or None
+
+
 def package_versions() -> dict[str, str | None]:
     """The interpreter, the packages a result depends on, the CPU kind (see ``SIMD_LEVELS``) and, when set,
     the BLAS mode (``blas_mode``)."""
@@ -83,8 +89,10 @@ def package_versions() -> dict[str, str | None]:
         except PackageNotFoundError:
             out[name] = None
     out["cpu"] = cpu_kind()
-    if blas_mode():  # only when set, so files made without it keep their header (and resume)
+    if blas_mode():  # only when set, so files made without them keep their header (and resume)
         out["mkl_cbwr"] = blas_mode()
+    if mkl_instructions():
+        out["mkl_instructions"] = mkl_instructions()
     return out
 
 
