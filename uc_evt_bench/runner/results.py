@@ -81,7 +81,7 @@ def mkl_instructions() -> str | None:
 
 def package_versions() -> dict[str, str | None]:
     """The interpreter, the packages a result depends on, the CPU kind (see ``SIMD_LEVELS``) and, when set,
-    the BLAS mode (``blas_mode``)."""
+    MKL's branch and instruction cap (``blas_mode``, ``mkl_instructions``)."""
     out: dict[str, str | None] = {"python": platform.python_version()}
     for name in VERSIONED:
         try:
