@@ -8,6 +8,7 @@ from conftest import edit, metadata
 from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.verify import verify
+from uc_evt_bench.runner.results import cpu_kind
 
 
 def reasons(folder, **kwargs) -> str:
@@ -120,7 +121,6 @@ def test_mkl_held_to_another_instruction_set_on_the_same_cpu_is_a_note(board, co
     # MKL_ENABLE_INSTRUCTIONS=AVX2 on this CPU rounds as an AVX2 CPU would: another kind in all but name
     monkeypatch.delenv("MKL_CBWR", raising=False)
     monkeypatch.setenv("MKL_ENABLE_INSTRUCTIONS", "AVX2")
-    from uc_evt_bench.runner.results import cpu_kind
     sub = _parted_on_another_cpu(board, copy_of, cpu_kind(), None)
     report = verify(sub, replays=100, replay_seed=0)
     assert report.accepted, report.summary()
