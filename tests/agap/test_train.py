@@ -47,6 +47,10 @@ def test_a_tiny_run_logs_evaluates_plots_and_checkpoints(tmp_path, data):
     run = train(cfg, data=data, progress=False)
     assert sorted(p.name for p in run.glob("policy_*.pt")) == ["policy_4.pt"]  # every 4th update, kept
     assert load_policy(run / "policy_4.pt").cfg == cfg.agap
+    # each policy file says how it was made: its update and the run's settings
+    assert load_policy(run / "policy_4.pt").training == {"update": 4, "config": cfg.to_dict()}
+    assert load_policy(run / "policy.pt").training["update"] == 6
+    assert load_policy(run / "policy.pt").training["config"]["cql"]["shift_px"] == cfg.cql.shift_px
     with open(run / "log.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["update"]) for r in rows] == [0, 4, 6]
@@ -101,7 +105,7 @@ def test_a_half_precision_file_is_half_the_size_and_acts_like_its_rounded_weight
     from uc_evt_bench.hievt.agap.compact import main as compact
 
     algo = CQLSAC(AGAPConfig(), SMALL, seed=3)
-    policy = AGAPPolicy(AGAPConfig(), algo.trunk, algo.actor)
+    policy = AGAPPolicy(AGAPConfig(), algo.trunk, algo.actor, training={"update": 7, "config": {"seed": 3}})
     policy.save(tmp_path / "full.pt")
     compact([str(tmp_path / "full.pt"), str(tmp_path / "half.pt")])
     full, half = (tmp_path / "full.pt").stat().st_size, (tmp_path / "half.pt").stat().st_size
@@ -110,6 +114,7 @@ def test_a_half_precision_file_is_half_the_size_and_acts_like_its_rounded_weight
     w = loaded.trunk.state_dict()["aligner.cnn.0.weight"]
     assert w.dtype == torch.float32  # widened on load: inference runs in float32 as before
     assert torch.equal(w, policy.trunk.state_dict()["aligner.cnn.0.weight"].half().float())
+    assert loaded.training == {"update": 7, "config": {"seed": 3}}  # the compacted file keeps how it was made
     masks = np.repeat(data.grey[:12, :, :, None], 3, axis=-1)
     for p in (policy, loaded):
         p.reset()

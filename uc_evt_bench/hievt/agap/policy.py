@@ -17,8 +17,12 @@ POLICY_FORMAT = "agap-policy-v1"
 class AGAPPolicy:
     """``reset()`` at an episode start, then ``act(mask, goal_box)`` each step → ``[linear, angular]`` in [-1, 1]."""
 
-    def __init__(self, cfg: AGAPConfig, trunk: RecurrentTrunk, actor: TanhGaussianActor):
+    def __init__(self, cfg: AGAPConfig, trunk: RecurrentTrunk, actor: TanhGaussianActor,
+                 training: dict | None = None):
         self.cfg, self.trunk, self.actor = cfg, trunk, actor
+        # How the weights were made ({"update": u, "config": TrainConfig.to_dict()}), kept in the file so a
+        # shipped variant can be told from its file; None for files written before session 15.
+        self.training = training
         self.reset()
 
     def reset(self) -> None:
@@ -49,8 +53,11 @@ class AGAPPolicy:
         def stored(state: dict) -> dict:
             return {k: v.to(storage_dtype) if v.is_floating_point() else v for k, v in state.items()}
 
-        return {"format": POLICY_FORMAT, "config": asdict(self.cfg), "trunk": stored(self.trunk.state_dict()),
-                "actor": stored(self.actor.state_dict())}
+        out = {"format": POLICY_FORMAT, "config": asdict(self.cfg), "trunk": stored(self.trunk.state_dict()),
+               "actor": stored(self.actor.state_dict())}
+        if self.training is not None:
+            out["training"] = self.training
+        return out
 
     def save(self, path: str | Path, storage_dtype: torch.dtype = torch.float32) -> None:
         """Write the policy file. With ``torch.float16`` the weights are rounded once and stored at half the size;
@@ -66,7 +73,7 @@ class AGAPPolicy:
         trunk, actor = RecurrentTrunk(cfg), TanhGaussianActor(cfg)
         trunk.load_state_dict(d["trunk"])  # copies into the float32 parameters, widening float16 files
         actor.load_state_dict(d["actor"])
-        return cls(cfg, trunk.eval(), actor.eval())
+        return cls(cfg, trunk.eval(), actor.eval(), training=d.get("training"))
 
 
 def load_policy(path: str | Path) -> AGAPPolicy:

@@ -81,6 +81,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
             bar.set_postfix(bellman=f"{row['bellman']:.3g}", cql=f"{row['cql']:.3g}",
                             **({"iou": f"{row['eval_iou']:.3f}"} if evaluating else {}))
             sums = {}
+        policy.training = {"update": u, "config": cfg.to_dict()}  # goes into every policy file written now
         if u % cfg.checkpoint_every == 0 or u == cfg.updates:
             _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0)
         if cfg.snapshot_every and u % cfg.snapshot_every == 0:
