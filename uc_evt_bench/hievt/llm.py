@@ -81,6 +81,26 @@ def goal_from_reply(reply: str, current_bbox: Box) -> tuple[str | None, tuple[st
     return category, attributes, goal, delta
 
 
+def post_json(url: str, body: bytes, timeout_s: float, headers: dict | None = None, server: str | None = None) -> bytes:
+    """POST the JSON ``body`` to ``url``; the answer's bytes. An error answer or no answer within ``timeout_s``
+    raises ``BackendError``, a server that cannot be reached ``BackendUnreachable`` (messages name ``server``)."""
+    server = server or url
+    request = urllib.request.Request(url, data=body, headers={"Content-Type": "application/json", **(headers or {})},
+                                     method="POST")
+    try:
+        with urllib.request.urlopen(request, timeout=timeout_s) as response:
+            return response.read()
+    except urllib.error.HTTPError as exc:
+        detail = exc.read()[:200].decode(errors="replace")
+        raise BackendError(f"{server} answered HTTP {exc.code}: {detail}") from None
+    except (TimeoutError, socket.timeout):
+        raise BackendError(f"{server} gave no answer within {timeout_s:g} s") from None
+    except urllib.error.URLError as exc:
+        if isinstance(exc.reason, (TimeoutError, socket.timeout)):
+            raise BackendError(f"{server} gave no answer within {timeout_s:g} s") from None
+        raise BackendUnreachable(f"cannot reach {server}: {exc.reason}") from None
+
+
 class OpenAIChatBackend:
     """Asks an OpenAI-compatible /chat/completions endpoint, with the paper's system prompt."""
 
@@ -110,22 +130,8 @@ class OpenAIChatBackend:
             "temperature": self.temperature,
             "max_tokens": self.max_tokens,
         }).encode()
-        headers = {"Content-Type": "application/json"}
-        if self.api_key:
-            headers["Authorization"] = f"Bearer {self.api_key}"
-        request = urllib.request.Request(f"{self.base_url}/chat/completions", data=body, headers=headers, method="POST")
-        try:
-            with urllib.request.urlopen(request, timeout=self.timeout_s) as response:
-                payload = response.read()
-        except urllib.error.HTTPError as exc:
-            detail = exc.read()[:200].decode(errors="replace")
-            raise BackendError(f"{self.base_url} answered HTTP {exc.code}: {detail}") from None
-        except (TimeoutError, socket.timeout):
-            raise BackendError(f"{self.base_url} gave no answer within {self.timeout_s:g} s") from None
-        except urllib.error.URLError as exc:
-            if isinstance(exc.reason, (TimeoutError, socket.timeout)):
-                raise BackendError(f"{self.base_url} gave no answer within {self.timeout_s:g} s") from None
-            raise BackendUnreachable(f"cannot reach {self.base_url}: {exc.reason}") from None
+        headers = {"Authorization": f"Bearer {self.api_key}"} if self.api_key else {}
+        payload = post_json(f"{self.base_url}/chat/completions", body, self.timeout_s, headers, server=self.base_url)
         try:
             return json.loads(payload)["choices"][0]["message"]["content"]
         except (ValueError, KeyError, IndexError, TypeError):
