@@ -14,6 +14,9 @@ class Agent(Protocol):
     ``act`` returns ``[linear, angular]`` in [-1, 1] (the env's action space).
     An agent that needs ground truth sets ``privileged = True`` and is called
     as ``act(observation, info)``; it is reported but never ranked.
+    An agent that sets ``observes_rgb = True`` also gets ``observation["rgb"]``,
+    the first-person (S, S, 3) uint8 view the mask is made from. It is
+    rendered in any case, so the episode is otherwise the same, and ranked.
     """
 
     def reset(self, seed: int | None = None) -> None: ...
@@ -31,3 +34,8 @@ class Predictor(Protocol):
 def is_privileged(agent: Any) -> bool:
     """Whether the agent asked for ``info`` (ground truth); such agents are never ranked."""
     return bool(getattr(agent, "privileged", False))
+
+
+def observes_rgb(agent: Any) -> bool:
+    """Whether the agent asked for the first-person RGB view beside the mask."""
+    return bool(getattr(agent, "observes_rgb", False))

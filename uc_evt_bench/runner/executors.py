@@ -16,6 +16,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterator, Sequence
 
+from uc_evt_bench.agents.protocol import observes_rgb
 from uc_evt_bench.runner.episode import AgentError, Clock, make_env, run_episode
 from uc_evt_bench.runner.loading import AgentSpec, build
 from uc_evt_bench.runner.protocols import EpisodeJob
@@ -36,7 +37,7 @@ class EpisodeWorker:
     def run(self, job: EpisodeJob) -> dict:
         key = (job.condition.env_id, tuple(sorted(job.env_kwargs().items())))
         if key not in self.envs:
-            self.envs[key] = make_env(job)
+            self.envs[key] = make_env(job, rgb=observes_rgb(self.agent))
         return run_episode(self.agent, self.name, self.envs[key], job, self.clock)
 
 
