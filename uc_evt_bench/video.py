@@ -23,11 +23,12 @@ import gymnasium as gym
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
+from uc_evt_bench.agents.protocol import observes_rgb
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
-from uc_evt_bench.runner.episode import Clock, run_episode
+from uc_evt_bench.runner.episode import Clock, make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, EpisodeJob, make_jobs, parse_env_kwargs
 from uc_evt_bench.runner.results import record_id
@@ -114,10 +115,7 @@ class GifFrames:
 
 def record_episode(agent, agent_name: str, job: EpisodeJob, protocol: str, sinks: list[Callable], clock: Clock = Clock()):
     """Play one job as the runner would, sending each picture to every sink; returns (record, trace entry)."""
-    kwargs = job.env_kwargs()
-    render = "rgb_array" if sinks else None
-    env = gym.make(job.condition.env_id, max_episode_steps=int(kwargs.get("max_steps", MAX_EPISODE_STEPS)),
-                   render_mode=render, **kwargs)
+    env = make_env(job, rgb=observes_rgb(agent), render_mode="rgb_array" if sinks else None)
     log = StepLog(env, (lambda step, frame: [sink(step, frame) for sink in sinks]) if sinks else None)
     try:
         record = run_episode(agent, agent_name, log, job, clock)

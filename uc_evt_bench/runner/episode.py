@@ -55,12 +55,13 @@ def stale_steps(latency_s: float, dt_s: float = DT_S) -> int:
     return max(0, math.ceil(latency_s / dt_s - 1e-9) - 1)  # 1e-9: 0.2 s / 0.1 s must stay 2, not 2.0000000004
 
 
-def make_env(job: EpisodeJob, rgb: bool = False) -> gym.Env:
+def make_env(job: EpisodeJob, rgb: bool = False, render_mode: str | None = None) -> gym.Env:
     """The job's env; ``rgb`` adds the first-person view to the observation (for an agent that
-    ``observes_rgb``), which changes nothing else in the episode."""
+    ``observes_rgb``), which changes nothing else in the episode; ``render_mode`` as the env's (videos)."""
     kwargs = job.env_kwargs()
     horizon = int(kwargs.get("max_steps", MAX_EPISODE_STEPS))
-    return gym.make(job.condition.env_id, max_episode_steps=horizon, **kwargs, **({"rgb": True} if rgb else {}))
+    extra = {**({"rgb": True} if rgb else {}), **({"render_mode": render_mode} if render_mode else {})}
+    return gym.make(job.condition.env_id, max_episode_steps=horizon, **kwargs, **extra)
 
 
 def _checked(action: Any, agent_name: str) -> np.ndarray:
