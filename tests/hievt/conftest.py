@@ -1,6 +1,5 @@
 """Shared fixtures: one embedding model per test session, loopback HTTP servers (chat completions, OpenVLA's
-/act); and the view a
-blocked tracker sees after a turn, for the reflex tests."""
+/act). The view a blocked tracker sees after a turn: reflex_support.py."""
 
 from __future__ import annotations
 
@@ -12,16 +11,6 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
 import pytest
-
-from uc_evt_bench.hievt.blocked import turned_view
-from uc_evt_bench.world.categories import PALETTE, WALL
-
-
-def blocked_view_after(mask: np.ndarray, right_turn_deg: float) -> np.ndarray:
-    """What a tracker that only turned by the angle sees of a view of walls: its view turned, nothing else (the
-    new edge pixels floor)."""
-    codes = turned_view(mask[..., 1], right_turn_deg)
-    return np.where((codes == PALETTE[WALL, 1])[..., None], PALETTE[WALL], 0).astype(np.uint8)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import blocked_view_after
+from reflex_support import blocked_view_after
 from uc_evt_bench.geometry import bbox_to_polar, polar_to_bbox
 from uc_evt_bench.hievt.search import HiddenTargetSeek, SearchReflexes, keep_in_range
 from uc_evt_bench.world.camera import target_box

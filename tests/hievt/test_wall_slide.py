@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import blocked_view_after
+from reflex_support import blocked_view_after
 from uc_evt_bench.geometry import bbox_to_polar
 from uc_evt_bench.hievt.search import ProgressTest, SearchReflexes, WallSlide, nearer_free_side, turn_command_deg
 from uc_evt_bench.world.camera import target_box

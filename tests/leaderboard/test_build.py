@@ -4,7 +4,7 @@ import shutil
 
 import pytest
 
-from conftest import REPO, edit
+from board_support import REPO, edit
 from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.build import CSV, PLOTS, README, BuildRefused, build
 from uc_evt_bench.leaderboard.verify import submission_folders

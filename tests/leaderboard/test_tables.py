@@ -2,7 +2,7 @@
 
 import json
 
-from conftest import REPO
+from board_support import REPO
 from uc_evt_bench.leaderboard.tables import Entry, csv_text, fmt, paper_cell, ranked, ranking_keys
 
 

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from conftest import edit, metadata
+from board_support import edit, metadata
 from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.verify import verify

@@ -3,7 +3,7 @@
 import cv2
 from PIL import Image
 
-from conftest import SHORT
+from board_support import SHORT
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.results import deterministic_view
 from uc_evt_bench.video import main

@@ -8,7 +8,7 @@ import time
 import pytest
 
 from child_processes import AVAILABLE as PROC_AVAILABLE, alive, children
-from conftest import SHORT, cli_env, load, run_cli
+from cli_support import SHORT, cli_env, load, run_cli
 from uc_evt_bench.runner.episode import Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.results import SCHEMA_VERSION, deterministic_view

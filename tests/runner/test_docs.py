@@ -2,7 +2,7 @@
 
 import re
 
-from conftest import REPO
+from cli_support import REPO
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 
 

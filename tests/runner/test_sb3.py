@@ -4,7 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from conftest import load, run_cli
+from cli_support import load, run_cli
 from uc_evt_bench.agents.observation import GoalObservation, InstructionEncoder
 from uc_evt_bench.agents.sb3 import SB3Agent, load_sb3_policy
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
