@@ -81,10 +81,13 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
             bar.set_postfix(bellman=f"{row['bellman']:.3g}", cql=f"{row['cql']:.3g}",
                             **({"iou": f"{row['eval_iou']:.3f}"} if evaluating else {}))
             sums = {}
-        policy.training = {"update": u, "config": cfg.to_dict()}  # goes into every policy file written now
-        if u % cfg.checkpoint_every == 0 or u == cfg.updates:
+        saving = u % cfg.checkpoint_every == 0 or u == cfg.updates
+        snapshot = bool(cfg.snapshot_every) and u % cfg.snapshot_every == 0
+        if saving or snapshot:
+            policy.training = {"update": u, "config": cfg.to_dict()}  # how the files written now were made
+        if saving:
             _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0)
-        if cfg.snapshot_every and u % cfg.snapshot_every == 0:
+        if snapshot:
             _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
         if cfg.plot and (evaluating or u == cfg.updates):
             plot_curves(run / "log.csv", run / "curves.png")
