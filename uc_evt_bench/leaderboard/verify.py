@@ -236,27 +236,28 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
         for env in worker.envs.values():
             env.close()
     notes = [f"{where}: replayed episodes {picked} with agent {spec_text!r}"]
-    if same_arithmetic(doc["versions"]) or sub.meta.get("replays_on_any_cpu", False):
+    differs = rounding_differs(doc["versions"])
+    if differs is None or sub.meta.get("replays_on_any_cpu", False):
         return out + parted, notes
-    made_on, mode = doc["versions"].get("cpu"), doc["versions"].get("mkl_cbwr")
-    why = f"made on CPU {made_on or '(not recorded)'}, replayed on {cpu_kind()}"
+    return out, notes + [f"{p} ({differs}, so not counted)" for p in parted]
+
+
+def rounding_differs(versions: dict) -> str | None:
+    """None when a network here rounds as it did where the file was made (the same CPU kind and MKL settings,
+    or any two x86 CPUs with MKL held to its COMPATIBLE branch, ``results.blas_mode``); else how they differ."""
+    made_on, mode, cap = versions.get("cpu"), versions.get("mkl_cbwr"), versions.get("mkl_instructions")
+    here = cpu_kind()
+    if mode == blas_mode():
+        if mode == "COMPATIBLE" and (made_on == here or (is_x86_kind(made_on) and is_x86_kind(here))):
+            return None  # one branch whatever instruction set MKL may use
+        if mode != "COMPATIBLE" and made_on == here and cap == mkl_instructions():
+            return None
+    why = f"made on CPU {made_on or '(not recorded)'}, replayed on {here}"
     if mode != blas_mode():
         why += f"; made with MKL_CBWR={mode or '(unset)'}, replayed with {blas_mode() or '(unset)'}"
-    elif doc["versions"].get("mkl_instructions") != mkl_instructions():
-        why += (f"; made with MKL_ENABLE_INSTRUCTIONS={doc['versions'].get('mkl_instructions') or '(unset)'}, "
-                f"replayed with {mkl_instructions() or '(unset)'}")
-    return out, notes + [f"{p} ({why}, so not counted)" for p in parted]
-
-
-def same_arithmetic(versions: dict) -> bool:
-    """Whether a network here rounds as it did where the file was made: the same CPU kind and BLAS mode, or
-    any two x86 CPUs with MKL held to its COMPATIBLE branch (``results.blas_mode``)."""
-    made_on, mode = versions.get("cpu"), versions.get("mkl_cbwr")
-    if mode != blas_mode():
-        return False
-    if mode == "COMPATIBLE":  # one branch whatever instruction set MKL may use
-        return made_on == cpu_kind() or (is_x86_kind(made_on) and is_x86_kind(cpu_kind()))
-    return made_on == cpu_kind() and versions.get("mkl_instructions") == mkl_instructions()
+    elif cap != mkl_instructions():
+        why += f"; made with MKL_ENABLE_INSTRUCTIONS={cap or '(unset)'}, replayed with {mkl_instructions() or '(unset)'}"
+    return why
 
 
 def verify(folder: Path, replays: int = 3, replay_seed: int | None = None) -> Report:
