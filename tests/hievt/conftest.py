@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import json
+import socket
 import threading
 import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -122,6 +123,14 @@ class ActServer(LoopbackServer):
         action = np.float32(self.action[:1] if self.mode == "short" else self.action)
         encoded = {"__numpy__": base64.b64encode(action.tobytes()).decode(), "dtype": "<f4", "shape": [action.size]}
         return 200, json.dumps(encoded).encode()
+
+
+@pytest.fixture
+def closed_port() -> int:
+    """A loopback port nothing listens on (bound once, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 @pytest.fixture

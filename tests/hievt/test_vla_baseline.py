@@ -1,7 +1,5 @@
 """The ``vla`` baseline (baselines/vla.py) against a real HTTP server on loopback speaking OpenVLA's /act format."""
 
-import socket
-
 import numpy as np
 import pytest
 
@@ -47,11 +45,8 @@ def test_an_unusable_answer_stops_the_tracker_for_that_step_and_is_counted(act_s
     assert agent.failures == []
 
 
-def test_a_server_that_cannot_be_reached_raises_and_a_missing_view_is_refused():
-    with socket.socket() as s:  # a port nothing listens on
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    agent = VLAAgent(base_url=f"http://127.0.0.1:{port}", timeout_s=2)
+def test_a_server_that_cannot_be_reached_raises_and_a_missing_view_is_refused(closed_port):
+    agent = VLAAgent(base_url=f"http://127.0.0.1:{closed_port}", timeout_s=2)
     with pytest.raises(BackendUnreachable, match="cannot reach"):
         agent.act(observation())
     with pytest.raises(ValueError, match="needs observation\\['rgb'\\]"):

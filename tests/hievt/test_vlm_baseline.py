@@ -1,7 +1,5 @@
 """The ``vlm`` baseline (baselines/vlm.py) against a real chat-completions server on loopback."""
 
-import socket
-
 import numpy as np
 import pytest
 
@@ -64,11 +62,8 @@ def test_an_unusable_answer_stops_the_tracker_for_that_step_and_is_counted(chat_
     assert agent.failures == []
 
 
-def test_a_server_that_cannot_be_reached_raises():
-    with socket.socket() as s:  # a port nothing listens on
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    agent = VLMAgent(OpenAIChatBackend(base_url=f"http://127.0.0.1:{port}/v1", timeout_s=2))
+def test_a_server_that_cannot_be_reached_raises(closed_port):
+    agent = VLMAgent(OpenAIChatBackend(base_url=f"http://127.0.0.1:{closed_port}/v1", timeout_s=2))
     with pytest.raises(BackendUnreachable, match="cannot reach"):
         agent.act(observation("Follow the person."))
 
