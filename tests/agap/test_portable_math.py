@@ -49,8 +49,19 @@ def test_mkl_compatible_gives_the_same_actions_on_every_instruction_set():
     assert len(set(digests.values())) == 1, digests
 
 
-@pytest.mark.skipif("avx512f" not in open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else True,
-                    reason="needs an AVX-512 CPU to compare with AVX2")
+def test_importing_the_package_makes_compatible_the_default():
+    # no MKL_ variable given: the package sets COMPATIBLE before torch computes, so MKL held to AVX2 rounds
+    # exactly as COMPATIBLE does on this CPU
+    assert actions_digest(MKL_ENABLE_INSTRUCTIONS="AVX2") == actions_digest(MKL_CBWR="COMPATIBLE")
+
+
+needs_avx512 = pytest.mark.skipif(
+    "avx512f" not in open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else True,
+    reason="needs an AVX-512 CPU to compare with AVX2")
+
+
+@needs_avx512
 def test_without_it_an_avx2_cpu_rounds_the_policy_differently():
     # why the mode exists: MKL's AVX-512 and AVX2 kernels give other last bits, which part trajectories
-    assert actions_digest() != actions_digest(MKL_ENABLE_INSTRUCTIONS="AVX2")
+    # (AUTO is MKL's own choice by CPU, which a user's setting keeps: the package's default does not override it)
+    assert actions_digest(MKL_CBWR="AUTO") != actions_digest(MKL_CBWR="AUTO", MKL_ENABLE_INSTRUCTIONS="AVX2")

@@ -63,11 +63,18 @@ def test_a_changed_return_with_recomputed_aggregates_is_caught_by_the_replay(boa
     assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
 
 
-def test_a_replay_that_parts_from_a_file_made_on_another_cpu_kind_is_a_note(board, copy_of):
-    # Float rounding may part a network's trajectory from its record on another CPU kind: noted, not counted.
+def _parted_on_another_cpu(board, copy_of, cpu, mkl_cbwr):
+    """bbox-pid's submission with one return edited, recorded as made on ``cpu`` under ``mkl_cbwr``."""
     sub = copy_of(board / "bbox-pid")
     edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
-                                       d["versions"].update(cpu="Another CPU, avx2")), recompute=True)
+                                       d["versions"].update(cpu=cpu, mkl_cbwr=mkl_cbwr)), recompute=True)
+    return sub
+
+
+def test_a_replay_that_parts_from_a_file_made_on_another_cpu_kind_is_a_note(board, copy_of):
+    # Float rounding may part a network's trajectory from its record on another CPU kind (MKL left to choose
+    # by CPU): noted, not counted.
+    sub = _parted_on_another_cpu(board, copy_of, "Another CPU, avx2", None)
     report = verify(sub, replays=100, replay_seed=0)
     assert report.accepted, report.summary()
     parted = [n for n in report.notes if "not counted" in n]
@@ -77,20 +84,10 @@ def test_a_replay_that_parts_from_a_file_made_on_another_cpu_kind_is_a_note(boar
 
 def test_a_submission_that_replays_on_any_cpu_is_held_to_its_record_on_another_cpu_kind(board, copy_of):
     # The same edit as above, but the submitter says nothing in the agent rounds by CPU: a problem, not a note.
-    sub = copy_of(board / "bbox-pid")
-    edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
-                                       d["versions"].update(cpu="Another CPU, avx2")), recompute=True)
+    sub = _parted_on_another_cpu(board, copy_of, "Another CPU, avx2", None)
     edit(sub / "submission.json", lambda m: m.update(replays_on_any_cpu=True))
     text = reasons(sub, replays=100, replay_seed=0)
     assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
-
-
-def _parted_on_another_cpu(board, copy_of, cpu, mkl_cbwr):
-    """bbox-pid's submission with one return edited, recorded as made on ``cpu`` under ``mkl_cbwr``."""
-    sub = copy_of(board / "bbox-pid")
-    edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
-                                       d["versions"].update(cpu=cpu, mkl_cbwr=mkl_cbwr)), recompute=True)
-    return sub
 
 
 def test_a_file_made_with_mkl_compatible_is_held_to_its_record_on_any_x86_cpu(board, copy_of, monkeypatch):

@@ -68,7 +68,8 @@ def blas_mode() -> str | None:
     Torch's CPU matrix products run in MKL, whose kernels follow the instruction set: the shipped policy's
     actions differ in their last bits with MKL held to AVX2 or SSE4.2 from those it gives on AVX-512, and one
     such bit parts a trajectory for good. With ``MKL_CBWR=COMPATIBLE`` they were bit-identical in all three
-    (docs/leaderboard.md). MKL reads the variable at its first call, so it must be set before torch computes.
+    (docs/leaderboard.md). MKL reads the variable at its first call, so it must be set before torch computes;
+    importing ``uc_evt_bench`` sets COMPATIBLE unless the variable is already set.
     """
     return os.environ.get("MKL_CBWR", "").strip().upper() or None
 
