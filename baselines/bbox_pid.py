@@ -84,6 +84,23 @@ def target_box_px(mask: np.ndarray) -> tuple[float, float] | None:
     return (cx * cols, (w * cols) * (h * rows))
 
 
+class InstructionGoal:
+    """The goal in force over an episode: :func:`goal_from_words` applied once each time the instruction
+    changes (a relative instruction moves the goal once, when it appears, not on every step it is shown)."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self.goal: Goal | None = None
+        self.text: str | None = None
+
+    def __call__(self, text: str) -> Goal:
+        if text != self.text:
+            self.goal, self.text = goal_from_words(text, self.goal), text
+        return self.goal
+
+
 def goal_box_px(goal: Goal, size_px: int) -> tuple[float, float]:
     """(centre x [px], area [px²]) of the goal box on a ``size_px`` square image."""
     cx, _cy, w, h = clip_bbox(polar_to_bbox(goal.rho_cm, goal.theta_deg))
@@ -102,14 +119,11 @@ class BBoxPID:
     def reset(self, seed: int | None = None) -> None:
         self.speed.reset()
         self.angle.reset()
-        self.goal: Goal | None = None
-        self.text: str | None = None
+        self.goal = InstructionGoal()
         self.last_side, self.seen = 1.0, False
 
     def act(self, observation) -> np.ndarray:
-        text = observation["instruction"]
-        if text != self.text:  # a relative instruction moves the goal once, when it appears
-            self.goal, self.text = goal_from_words(text, self.goal), text
+        goal = self.goal(observation["instruction"])
         mask = observation["mask"]
         box = target_box_px(mask)
         if box is None:
@@ -119,7 +133,7 @@ class BBoxPID:
             self.speed.previous = self.angle.previous = None
             self.seen = True
         x, area = box
-        goal_x, goal_area = goal_box_px(self.goal, mask.shape[1])
+        goal_x, goal_area = goal_box_px(goal, mask.shape[1])
         self.last_side = 1.0 if x >= mask.shape[1] / 2.0 else -1.0
         linear = self.speed(goal_area - area)  # box too small -> drive forward
         right = self.angle(x - goal_x)  # target right of the goal box -> turn right

@@ -28,10 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.bbox_pid import goal_from_words
+from baselines.bbox_pid import InstructionGoal
 from uc_evt_bench.geometry import Box, clip_bbox, polar_to_bbox
 from uc_evt_bench.hievt.llm import BackendError, BackendUnreachable, OpenAIChatBackend
-from uc_evt_bench.task.goals import Goal
 from uc_evt_bench.world.camera import target_box
 
 SYSTEM_PROMPT = Path(__file__).with_name("vlm_prompt.txt").read_text()
@@ -75,15 +74,12 @@ class VLMAgent:
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
-        self.goal: Goal | None = None
-        self.text: str | None = None
+        self.goal = InstructionGoal()
         self.failures = []
 
     def act(self, observation) -> np.ndarray:
-        text = observation["instruction"]
-        if text != self.text:  # a relative instruction moves the goal once, when it appears
-            self.goal, self.text = goal_from_words(text, self.goal), text
-        goal_box = clip_bbox(polar_to_bbox(self.goal.rho_cm, self.goal.theta_deg))
+        goal = self.goal(observation["instruction"])
+        goal_box = clip_bbox(polar_to_bbox(goal.rho_cm, goal.theta_deg))
         messages = [{"role": "system", "content": SYSTEM_PROMPT},
                     {"role": "user", "content": user_message(goal_box, target_box(observation["mask"]))}]
         try:

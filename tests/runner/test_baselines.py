@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from baselines.bbox_pid import BBoxPID, goal_box_px, goal_from_words, target_box_px
+from baselines.bbox_pid import BBoxPID, InstructionGoal, goal_box_px, goal_from_words, target_box_px
 from baselines.random_agent import RandomAgent
 from uc_evt_bench.geometry import PERSON_WIDTH_M
 from uc_evt_bench.task.goals import EVALUATION_GOALS, Goal
@@ -19,6 +19,15 @@ def test_word_rules_reproduce_every_row_of_table_4(current):
 
 def test_unknown_words_keep_the_goal():
     assert goal_from_words("Do a little dance.", Goal(450, 0)) == Goal(450, 0)
+
+
+def test_a_relative_instruction_moves_the_goal_once_while_it_is_shown():
+    goal = InstructionGoal()
+    assert goal("Keep the person in the close center.") == Goal(200, 0)
+    assert goal("Move further away.") == Goal(350, 0)  # 200 + 150 cm
+    assert goal("Move further away.") == Goal(350, 0)  # the same instruction on the next step: not 500
+    goal.reset()
+    assert goal("Move further away.") == Goal(500, 0)  # a new episode starts from the neutral 350 cm
 
 
 def test_target_box_from_white_pixels_only():
