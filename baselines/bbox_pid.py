@@ -85,13 +85,10 @@ def target_box_px(mask: np.ndarray) -> tuple[float, float] | None:
 
 
 class InstructionGoal:
-    """The goal in force over an episode: :func:`goal_from_words` applied once each time the instruction
+    """The goal in force over one episode: :func:`goal_from_words` applied once each time the instruction
     changes (a relative instruction moves the goal once, when it appears, not on every step it is shown)."""
 
     def __init__(self):
-        self.reset()
-
-    def reset(self) -> None:
         self.goal: Goal | None = None
         self.text: str | None = None
 
@@ -119,11 +116,11 @@ class BBoxPID:
     def reset(self, seed: int | None = None) -> None:
         self.speed.reset()
         self.angle.reset()
-        self.goal = InstructionGoal()
+        self.goal_in_force = InstructionGoal()
         self.last_side, self.seen = 1.0, False
 
     def act(self, observation) -> np.ndarray:
-        goal = self.goal(observation["instruction"])
+        goal = self.goal_in_force(observation["instruction"])
         mask = observation["mask"]
         box = target_box_px(mask)
         if box is None:

@@ -74,11 +74,11 @@ class VLMAgent:
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
-        self.goal = InstructionGoal()
+        self.goal_in_force = InstructionGoal()
         self.failures = []
 
     def act(self, observation) -> np.ndarray:
-        goal = self.goal(observation["instruction"])
+        goal = self.goal_in_force(observation["instruction"])
         goal_box = clip_bbox(polar_to_bbox(goal.rho_cm, goal.theta_deg))
         messages = [{"role": "system", "content": SYSTEM_PROMPT},
                     {"role": "user", "content": user_message(goal_box, target_box(observation["mask"]))}]

@@ -64,10 +64,16 @@ def test_a_changed_return_with_recomputed_aggregates_is_caught_by_the_replay(boa
 
 
 def _parted_on_another_cpu(board, copy_of, cpu, mkl_cbwr):
-    """bbox-pid's submission with one return edited, recorded as made on ``cpu`` under ``mkl_cbwr``."""
+    """bbox-pid's submission with one return edited, recorded as made on ``cpu`` under ``mkl_cbwr`` (None: a
+    file made without the variable, which records no ``mkl_cbwr``)."""
+    def made_there(d):
+        d["episodes"][2]["return"] += 5.0
+        d["versions"].update(cpu=cpu, mkl_cbwr=mkl_cbwr)
+        if mkl_cbwr is None:
+            del d["versions"]["mkl_cbwr"]
+
     sub = copy_of(board / "bbox-pid")
-    edit(sub / "main.json", lambda d: (d["episodes"][2].update({"return": d["episodes"][2]["return"] + 5.0}),
-                                       d["versions"].update(cpu=cpu, mkl_cbwr=mkl_cbwr)), recompute=True)
+    edit(sub / "main.json", made_there, recompute=True)
     return sub
 
 

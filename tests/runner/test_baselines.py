@@ -26,8 +26,7 @@ def test_a_relative_instruction_moves_the_goal_once_while_it_is_shown():
     assert goal("Keep the person in the close center.") == Goal(200, 0)
     assert goal("Move further away.") == Goal(350, 0)  # 200 + 150 cm
     assert goal("Move further away.") == Goal(350, 0)  # the same instruction on the next step: not 500
-    goal.reset()
-    assert goal("Move further away.") == Goal(500, 0)  # a new episode starts from the neutral 350 cm
+    assert InstructionGoal()("Move further away.") == Goal(500, 0)  # from the neutral 350 cm, with no goal yet
 
 
 def test_target_box_from_white_pixels_only():
