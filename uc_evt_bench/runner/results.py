@@ -90,7 +90,8 @@ def package_versions() -> dict[str, str | None]:
         except PackageNotFoundError:
             out[name] = None
     out["cpu"] = cpu_kind()
-    if blas_mode():  # only when set, so files made without them keep their header (and resume)
+    if blas_mode():  # only when set (the package sets MKL_CBWR by default): a file made with MKL left to choose
+        # keeps the header it was made with, and resuming it under another mode is refused, not mixed
         out["mkl_cbwr"] = blas_mode()
     if mkl_instructions():
         out["mkl_instructions"] = mkl_instructions()
