@@ -15,6 +15,7 @@ from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.executors import EXECUTORS, WorkerCrashed
 from uc_evt_bench.runner.loading import AgentLoadError
+from uc_evt_bench.runner.mkl_branch import MKLBranchMismatch
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, parse_env_kwargs
 from uc_evt_bench.runner.results import ResultsMismatch
 from uc_evt_bench.runner.table import format_table
@@ -63,7 +64,7 @@ def _main(args: argparse.Namespace) -> int:
     except (AgentLoadError, ResultsMismatch, ValueError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except (AgentError, WorkerCrashed) as e:
+    except (AgentError, WorkerCrashed, MKLBranchMismatch) as e:
         print(f"error: {e}\nFinished episodes are kept in {args.out}; rerun the same command to resume.",
               file=sys.stderr)
         return 1

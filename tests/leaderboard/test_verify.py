@@ -1,6 +1,9 @@
 """verify accepts a real submission and rejects each tampering with its reason and place."""
 
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -104,13 +107,25 @@ def test_a_file_made_with_mkl_compatible_is_held_to_its_record_on_any_x86_cpu(bo
     assert "main.json: episodes[2] (UCEVT-ParkingLot-v0 [default] seed 1000000): replay gives return" in text
 
 
-def test_a_file_made_with_mkl_compatible_is_a_note_when_verify_runs_without_it(board, copy_of, monkeypatch):
-    monkeypatch.delenv("MKL_CBWR", raising=False)
-    report = verify(_parted_on_another_cpu(board, copy_of, "Another CPU, avx2", "COMPATIBLE"), replays=100,
-                    replay_seed=0)
-    assert report.accepted, report.summary()
-    parted = [n for n in report.notes if "not counted" in n]
-    assert len(parted) == 1 and "; made with MKL_CBWR=COMPATIBLE, replayed with (unset), so not counted" in parted[0]
+def _verify_elsewhere(folder, **env) -> dict:
+    """``verify(folder, replays=100, replay_seed=0)`` in a fresh interpreter under these MKL settings: MKL reads
+    them once, at its first call, and every episode checks that it runs the branch they name."""
+    code = ("import json, sys, uc_evt_bench\nfrom uc_evt_bench.leaderboard.verify import verify\n"
+            "r = verify(sys.argv[1], replays=100, replay_seed=0)\n"
+            "print(json.dumps({'accepted': r.accepted, 'notes': list(map(str, r.notes)), 'summary': r.summary()}))")
+    full = {k: v for k, v in os.environ.items() if not k.startswith("MKL_")}
+    done = subprocess.run([sys.executable, "-c", code, str(folder)], env={**full, **env}, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_a_file_made_with_mkl_compatible_is_a_note_when_verify_runs_without_it(board, copy_of):
+    report = _verify_elsewhere(_parted_on_another_cpu(board, copy_of, "Another CPU, avx2", "COMPATIBLE"),
+                               MKL_CBWR="AUTO")
+    assert report["accepted"], report["summary"]
+    parted = [n for n in report["notes"] if "not counted" in n]
+    assert len(parted) == 1 and "; made with MKL_CBWR=COMPATIBLE, replayed with AUTO, so not counted" in parted[0]
 
 
 def test_mkl_compatible_counts_only_between_x86_cpus(board, copy_of, monkeypatch):
@@ -120,14 +135,12 @@ def test_mkl_compatible_counts_only_between_x86_cpus(board, copy_of, monkeypatch
     assert report.accepted and sum("not counted" in n for n in report.notes) == 1, report.summary()
 
 
-def test_mkl_held_to_another_instruction_set_on_the_same_cpu_is_a_note(board, copy_of, monkeypatch):
+def test_mkl_held_to_another_instruction_set_on_the_same_cpu_is_a_note(board, copy_of):
     # MKL_ENABLE_INSTRUCTIONS=AVX2 on this CPU rounds as an AVX2 CPU would: another kind in all but name
-    monkeypatch.delenv("MKL_CBWR", raising=False)
-    monkeypatch.setenv("MKL_ENABLE_INSTRUCTIONS", "AVX2")
-    sub = _parted_on_another_cpu(board, copy_of, cpu_kind(), None)
-    report = verify(sub, replays=100, replay_seed=0)
-    assert report.accepted, report.summary()
-    parted = [n for n in report.notes if "not counted" in n]
+    sub = _parted_on_another_cpu(board, copy_of, cpu_kind(), "AUTO")
+    report = _verify_elsewhere(sub, MKL_CBWR="AUTO", MKL_ENABLE_INSTRUCTIONS="AVX2")
+    assert report["accepted"], report["summary"]
+    parted = [n for n in report["notes"] if "not counted" in n]
     assert len(parted) == 1 and "; made with MKL_ENABLE_INSTRUCTIONS=(unset), replayed with AVX2, so" in parted[0]
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from uc_evt_bench.agents.protocol import is_privileged
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
+from uc_evt_bench.runner.mkl_branch import check_branch
 from uc_evt_bench.runner.protocols import EpisodeJob
 
 TIMING_KEY = "timing"  # the only part of a record that depends on the machine and its load
@@ -112,6 +113,9 @@ def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, cloc
         obs, reward, terminated, truncated, info = env.step(action)
         length, total, previous = length + 1, total + float(reward), action
         done = terminated or truncated
+    # After the episode, so that an agent whose torch first computed in act() is checked too; a record played
+    # in another rounding mode than its file will say is not handed back.
+    check_branch()
     unwrapped = env.unwrapped
     ms = np.asarray(act_s) * 1000.0
     return {

@@ -69,7 +69,8 @@ def blas_mode() -> str | None:
     actions differ in their last bits with MKL held to AVX2 or SSE4.2 from those it gives on AVX-512, and one
     such bit parts a trajectory for good. With ``MKL_CBWR=COMPATIBLE`` they were bit-identical in all three
     (docs/leaderboard.md). MKL reads the variable at its first call, so it must be set before torch computes;
-    importing ``uc_evt_bench`` sets COMPATIBLE unless the variable is already set.
+    importing ``uc_evt_bench`` sets COMPATIBLE unless the variable is already set, and every episode checks
+    that MKL runs the branch this names (``runner.mkl_branch``).
     """
     return os.environ.get("MKL_CBWR", "").strip().upper() or None
 
