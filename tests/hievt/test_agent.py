@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from uc_evt_bench.geometry import polar_to_bbox
-from uc_evt_bench.hievt.agent import HIEVTAgent
+from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS, PAPER_SIZE_WEIGHTS, HIEVTAgent, HIEVTPaperSizeAgent
 from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.runner.loading import resolve
 
@@ -53,3 +53,13 @@ def test_relative_instruction_moves_the_goal_in_force(aligner):
 
 def test_hievt_is_a_registered_agent():
     assert resolve("hievt").target == "uc_evt_bench.hievt.agent:HIEVTAgent"
+
+
+def test_hievt_1m75_is_the_paper_sized_run(aligner):
+    from uc_evt_bench.hievt.agap.policy import load_policy  # torch, after the skip above
+
+    assert resolve("hievt-1m75").target == "uc_evt_bench.hievt.agent:HIEVTPaperSizeAgent"
+    made = load_policy(PAPER_SIZE_WEIGHTS).training  # the file says how it was trained
+    assert made["update"] == 4000 and made["config"]["cql"]["batch_size"] == 128
+    assert made["config"]["dataset_id"] == "ucevt/flexibleroom/noisy-pid-speeds-1m75-v0"
+    assert HIEVTPaperSizeAgent(aligner=aligner).policy.cfg == load_policy(DEFAULT_WEIGHTS).cfg  # the same network

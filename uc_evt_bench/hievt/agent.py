@@ -25,6 +25,7 @@ from uc_evt_bench.hievt.search import SearchReflexes
 from uc_evt_bench.world.camera import target_box
 
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"
+PAPER_SIZE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_1m75.pt"
 
 
 class HIEVTAgent:
@@ -103,4 +104,13 @@ class HIEVTProgressSearchAgent(HIEVTAgent):
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True))
+        super().__init__(**kwargs)
+
+
+class HIEVTPaperSizeAgent(HIEVTAgent):
+    """``hievt-1m75``: ``hievt`` over AGAP trained at the paper's data size and batch, 1.75 M teacher steps
+    (``noisy-pid-speeds-1m75-v0``) at batch 128, the shipped recipe otherwise (docs/agap.md, "Size")."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("weights", PAPER_SIZE_WEIGHTS)
         super().__init__(**kwargs)
