@@ -61,10 +61,10 @@ def _main(args: argparse.Namespace) -> int:
                         clock=Clock(args.realtime, args.latency), out=args.out, workers=args.workers,
                         executor=args.executor, overwrite=args.overwrite, progress=not args.quiet)
         doc = evaluate(cfg)
-    except (AgentLoadError, ResultsMismatch, ValueError, ImportError) as e:
+    except (AgentLoadError, ResultsMismatch, MKLBranchMismatch, ValueError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except (AgentError, WorkerCrashed, MKLBranchMismatch) as e:
+    except (AgentError, WorkerCrashed) as e:
         print(f"error: {e}\nFinished episodes are kept in {args.out}; rerun the same command to resume.",
               file=sys.stderr)
         return 1

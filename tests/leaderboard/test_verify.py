@@ -108,8 +108,9 @@ def test_a_file_made_with_mkl_compatible_is_held_to_its_record_on_any_x86_cpu(bo
 
 
 def _verify_elsewhere(folder, **env) -> dict:
-    """``verify(folder, replays=100, replay_seed=0)`` in a fresh interpreter under these MKL settings: MKL reads
-    them once, at its first call, and every episode checks that it runs the branch they name."""
+    """``verify(folder, replays=100, replay_seed=0)`` in a fresh interpreter under these MKL settings. MKL reads
+    them once, at its first call, so this process, whose MKL already runs COMPATIBLE, cannot stand in for one
+    started without it (its episodes would be refused: ``runner.mkl_branch``)."""
     code = ("import json, sys, uc_evt_bench\nfrom uc_evt_bench.leaderboard.verify import verify\n"
             "r = verify(sys.argv[1], replays=100, replay_seed=0)\n"
             "print(json.dumps({'accepted': r.accepted, 'notes': list(map(str, r.notes)), 'summary': r.summary()}))")

@@ -63,7 +63,7 @@ def test_a_branch_mkl_does_not_know_is_refused_by_the_runner(tmp_path):
                            "--episodes", "1", "--env-kwargs", '{"max_steps": 5}', "--workers", "1", "--quiet",
                            "--out", str(tmp_path / "r.json")], env={**env, "MKL_CBWR": "AVX3"},
                           capture_output=True, text=True, timeout=120)
-    assert done.returncode == 1
+    assert done.returncode == 2  # a setting to mend, as a bad argument is
     assert "MKL rounds in its AUTO branch: MKL_CBWR='AVX3' names no branch MKL knows" in done.stderr
     assert json.loads((tmp_path / "r.json").read_text())["episodes"] == []  # nothing recorded
 
