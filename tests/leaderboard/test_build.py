@@ -3,6 +3,7 @@
 import shutil
 
 import pytest
+from PIL import Image
 
 from board_support import REPO, edit
 from uc_evt_bench.leaderboard.__main__ import main
@@ -22,6 +23,9 @@ def test_the_build_is_deterministic_and_the_plots_are_non_empty(board, tmp_path)
     for png in built.plots:
         data = png.read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 5000  # a drawn figure, not an empty canvas
+        assert data == (first / png.relative_to(second)).read_bytes()  # the same bytes from the same inputs
+        with Image.open(png) as image:
+            assert image.mode == "P" and len(image.getcolors(256)) > 8  # a palette, and a figure's colours on it
     readme = (first / README).read_text()
     # Privileged and partial rows are listed apart, link their folders, and show intervals.
     assert "[state-pid](state-pid/) | privileged (reads ground truth); partial: 2 episodes per condition" in readme

@@ -1,21 +1,25 @@
 """The leaderboard's PNG plots: SR per scene, SR against target speed, and the goal-switch trace.
 
-Drawn with matplotlib's object API (no pyplot state) on the Agg canvas; PNG
-metadata is left out so that the same inputs give the same bytes on one
-matplotlib version. Error bars are the 95 % bootstrap intervals.
+Drawn with matplotlib's object API (no pyplot state) on the Agg canvas and stored
+as 256-colour palette PNGs (Pillow); PNG metadata is left out so that the same
+inputs give the same bytes on one matplotlib and Pillow version. Error bars are
+the 95 % bootstrap intervals.
 """
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from PIL import Image
 
 from uc_evt_bench.leaderboard.tables import Entry, columns, short
 from uc_evt_bench.leaderboard.traces import switch_windows
 
 DPI = 100
+PALETTE_COLOURS = 256
 BEFORE, AFTER = 10, 40  # steps shown around each instruction switch in the goal-switch plot
 
 
@@ -28,7 +32,11 @@ def _finish(fig: Figure, ax, path: Path, title: str, ylabel: str, drawn: bool, e
     else:
         ax.text(0.5, 0.5, empty, ha="center", va="center", transform=ax.transAxes)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, metadata={"Software": None}, bbox_inches="tight")
+    drawn_png = io.BytesIO()
+    fig.savefig(drawn_png, format="png", dpi=DPI, metadata={"Software": None}, bbox_inches="tight")
+    # Every rebuild's plots stay in the repository's history: a 256-colour palette looks the same for flat
+    # bars and lines at a third of the bytes (234 KB → 80 KB for session 17's three plots).
+    Image.open(drawn_png).convert("RGB").quantize(colors=PALETTE_COLOURS).save(path, format="PNG", optimize=True)
 
 
 def _label(e: Entry) -> str:
