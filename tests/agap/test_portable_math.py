@@ -6,10 +6,10 @@ holds MKL to an older instruction set, which is how this one machine stands in f
 
 import os
 import platform
-import subprocess
-import sys
 
 import pytest
+
+from fresh_python import last_line
 
 torch = pytest.importorskip("torch")
 pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64") or not torch.backends.mkl.is_available(),
@@ -36,11 +36,7 @@ print(hashlib.sha1(np.asarray(out, np.float32).tobytes()).hexdigest())
 
 
 def actions_digest(**env) -> str:
-    full = {k: v for k, v in os.environ.items() if not k.startswith("MKL_")}
-    full.update(OMP_NUM_THREADS="1", **env)
-    done = subprocess.run([sys.executable, "-c", ACTIONS], env=full, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return done.stdout.strip().splitlines()[-1]
+    return last_line(["-c", ACTIONS], OMP_NUM_THREADS="1", **env)
 
 
 def test_mkl_compatible_gives_the_same_actions_on_every_instruction_set():

@@ -1,13 +1,11 @@
 """verify accepts a real submission and rejects each tampering with its reason and place."""
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 
 from board_support import edit, metadata
+from fresh_python import last_line
 from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.verify import verify
@@ -114,11 +112,7 @@ def _verify_elsewhere(folder, **env) -> dict:
     code = ("import json, sys, uc_evt_bench\nfrom uc_evt_bench.leaderboard.verify import verify\n"
             "r = verify(sys.argv[1], replays=100, replay_seed=0)\n"
             "print(json.dumps({'accepted': r.accepted, 'notes': list(map(str, r.notes)), 'summary': r.summary()}))")
-    full = {k: v for k, v in os.environ.items() if not k.startswith("MKL_")}
-    done = subprocess.run([sys.executable, "-c", code, str(folder)], env={**full, **env}, capture_output=True,
-                          text=True, timeout=120)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return json.loads(last_line(["-c", code, str(folder)], **env))
 
 
 def test_a_file_made_with_mkl_compatible_is_a_note_when_verify_runs_without_it(board, copy_of):

@@ -5,13 +5,11 @@ Each case is a fresh interpreter, since MKL reads ``MKL_CBWR`` once, at its firs
 """
 
 import json
-import os
 import platform
-import subprocess
-import sys
 
 import pytest
 
+from fresh_python import last_line, run
 from uc_evt_bench.runner.mkl_branch import expected_branch
 
 torch = pytest.importorskip("torch")
@@ -34,12 +32,8 @@ except Exception as e:
 
 
 def play(before: str = "", **env) -> dict:
-    full = {k: v for k, v in os.environ.items() if not k.startswith("MKL_")}
-    full.update(OMP_NUM_THREADS="1", **env)
     code = "import json\n" + before + "\nimport uc_evt_bench\n" + EPISODE
-    done = subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return json.loads(last_line(["-c", code], OMP_NUM_THREADS="1", **env))
 
 
 @needs_mkl
@@ -58,11 +52,9 @@ def test_torch_computing_before_the_package_is_imported_is_refused():
 
 @needs_mkl
 def test_a_branch_mkl_does_not_know_is_refused_by_the_runner(tmp_path):
-    env = {k: v for k, v in os.environ.items() if not k.startswith("MKL_")}
-    done = subprocess.run([sys.executable, "-m", "uc_evt_bench.run", "--agent", "hievt", "--scenes", "FlexibleRoom",
-                           "--episodes", "1", "--env-kwargs", '{"max_steps": 5}', "--workers", "1", "--quiet",
-                           "--out", str(tmp_path / "r.json")], env={**env, "MKL_CBWR": "AVX3"},
-                          capture_output=True, text=True, timeout=120)
+    done = run(["-m", "uc_evt_bench.run", "--agent", "hievt", "--scenes", "FlexibleRoom", "--episodes", "1",
+                "--env-kwargs", '{"max_steps": 5}', "--workers", "1", "--quiet", "--out", str(tmp_path / "r.json")],
+               MKL_CBWR="AVX3")
     assert done.returncode == 2  # a setting to mend, as a bad argument is
     assert "MKL rounds in its AUTO branch: MKL_CBWR='AVX3' names no branch MKL knows" in done.stderr
     assert json.loads((tmp_path / "r.json").read_text())["episodes"] == []  # nothing recorded
