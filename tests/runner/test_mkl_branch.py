@@ -47,7 +47,7 @@ def test_torch_computing_before_the_package_is_imported_is_refused():
     out = play("import torch; torch.ones(8, 8) @ torch.ones(8, 8)")
     # MKL started with the variable unset, so it chose by the CPU while the environment now says COMPATIBLE
     assert out["branch"] == "OFF" and out["error"] == "MKLBranchMismatch"
-    assert "MKL_CBWR is 'COMPATIBLE', but torch computed before the variable was set" in out["message"]
+    assert "MKL_CBWR is 'COMPATIBLE' now, but MKL reads it only once, at torch's first computation" in out["message"]
 
 
 @needs_mkl

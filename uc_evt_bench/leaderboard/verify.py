@@ -37,8 +37,9 @@ from uc_evt_bench.runner.episode import Clock
 from uc_evt_bench.runner.executors import EpisodeWorker
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.metrics import aggregate
+from uc_evt_bench.runner.mkl_branch import blas_mode, mkl_instructions
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, make_jobs
-from uc_evt_bench.runner.results import blas_mode, cpu_kind, is_x86_kind, mkl_instructions, record_id
+from uc_evt_bench.runner.results import cpu_kind, is_x86_kind, record_id
 
 AGGREGATE_TOLERANCE = 1e-9  # relative: the aggregates are recomputed by the same code from the same numbers
 AGGREGATE_FIELDS = ("n", "AR", "EL", "SR", "AR_ci", "EL_ci", "SR_ci")
@@ -244,7 +245,7 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
 
 def rounding_differs(versions: dict) -> str | None:
     """None when a network here rounds as it did where the file was made (the same CPU kind and MKL settings,
-    or any two x86 CPUs with MKL held to its COMPATIBLE branch, ``results.blas_mode``); else how they differ."""
+    or any two x86 CPUs with MKL held to its COMPATIBLE branch, ``runner.mkl_branch.blas_mode``); else how they differ."""
     made_on, mode, cap = versions.get("cpu"), versions.get("mkl_cbwr"), versions.get("mkl_instructions")
     here = cpu_kind()
     if mode == blas_mode():

@@ -1,6 +1,6 @@
 """The branch MKL really runs in, read from MKL, and the check that it is the one a results file records.
 
-A results file records ``MKL_CBWR`` from the environment (``results.blas_mode``), but MKL reads the variable
+A results file records ``MKL_CBWR`` from the environment (``blas_mode``), but MKL reads the variable
 once, at its first call. A process whose torch computed before the variable was set (a script that runs torch
 code before importing ``uc_evt_bench``) rounds with MKL's choice by CPU while the file would say COMPATIBLE,
 and its episodes would not replay on another CPU. MKL answers which branch is in force only through
@@ -24,6 +24,26 @@ BRANCHES = {1: "OFF", 2: "AUTO", 3: "COMPATIBLE", 4: "SSE2", 5: "SSE3", 6: "SSSE
 
 class MKLBranchMismatch(RuntimeError):
     """MKL rounds in another branch than ``MKL_CBWR`` says, so a results file would record the wrong one."""
+
+
+def blas_mode() -> str | None:
+    """``MKL_CBWR``, the branch MKL is told to keep to on every CPU, or None when it picks by the CPU.
+
+    Torch's CPU matrix products run in MKL, whose kernels follow the instruction set: the shipped policy's
+    actions differ in their last bits with MKL held to AVX2 or SSE4.2 from those it gives on AVX-512, and one
+    such bit parts a trajectory for good. With ``MKL_CBWR=COMPATIBLE`` they were bit-identical in all three
+    (docs/leaderboard.md). MKL reads the variable at its first call, so it must be set before torch computes;
+    importing ``uc_evt_bench`` sets COMPATIBLE unless the variable is already set, and every episode checks
+    that MKL runs the branch this names (``check_branch``).
+    """
+    return os.environ.get("MKL_CBWR", "").strip().upper() or None
+
+
+def mkl_instructions() -> str | None:
+    """``MKL_ENABLE_INSTRUCTIONS``, a cap on the instruction set MKL may use (it changes MKL's rounding as a
+    CPU of that level would, unless ``MKL_CBWR=COMPATIBLE``), or None."""
+    return os.environ.get("MKL_ENABLE_INSTRUCTIONS", "").strip().upper() or None
+
 
 
 @lru_cache(maxsize=1)
@@ -50,7 +70,7 @@ def branch_in_force() -> str | None:
 
 def expected_branch() -> str:
     """The branch ``MKL_CBWR`` asks for (its first word, as MKL reads it), ``"OFF"`` when it is unset."""
-    return os.environ.get("MKL_CBWR", "").split(",")[0].strip().upper() or "OFF"
+    return (blas_mode() or "OFF").split(",")[0].strip()
 
 
 def check_branch() -> None:
@@ -63,7 +83,8 @@ def check_branch() -> None:
         why = (f"MKL_CBWR={setting!r} names no branch MKL knows ({', '.join(v for v in BRANCHES.values() if v != 'OFF')}"
                "; COMPATIBLE is the one that replays on every x86 CPU), so MKL fell back to its own choice")
     else:
-        why = (f"MKL_CBWR is {setting!r}, but torch computed before the variable was set and MKL reads it only "
-               "once: import uc_evt_bench (or set MKL_CBWR) before any torch code runs")
+        why = (f"MKL_CBWR is {setting!r} now, but MKL reads it only once, at torch's first computation, so it was "
+               "unset or different then: import uc_evt_bench (or set MKL_CBWR) before any torch code runs, and "
+               "leave it unchanged afterwards")
     raise MKLBranchMismatch(f"MKL rounds in its {in_force} branch: {why}. The episode is not recorded: its file "
                             "would name a rounding mode it was not played with.")

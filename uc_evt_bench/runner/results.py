@@ -22,6 +22,7 @@ from typing import Iterable
 
 from uc_evt_bench.jsonfile import READ_ERRORS, read_json, write_json
 from uc_evt_bench.runner.episode import TIMING_KEY
+from uc_evt_bench.runner.mkl_branch import blas_mode, mkl_instructions
 from uc_evt_bench.runner.metrics import aggregate
 from uc_evt_bench.runner.protocols import EpisodeJob
 
@@ -60,25 +61,6 @@ def cpu_kind() -> str:
 def is_x86_kind(kind: str | None) -> bool:
     """Whether a ``cpu_kind()`` string names an x86 CPU (one that lists an SSE/AVX level)."""
     return bool(kind) and any(kind.endswith(", " + level) for level in SIMD_LEVELS)
-
-
-def blas_mode() -> str | None:
-    """``MKL_CBWR``, the branch MKL is told to keep to on every CPU, or None when it picks by the CPU.
-
-    Torch's CPU matrix products run in MKL, whose kernels follow the instruction set: the shipped policy's
-    actions differ in their last bits with MKL held to AVX2 or SSE4.2 from those it gives on AVX-512, and one
-    such bit parts a trajectory for good. With ``MKL_CBWR=COMPATIBLE`` they were bit-identical in all three
-    (docs/leaderboard.md). MKL reads the variable at its first call, so it must be set before torch computes;
-    importing ``uc_evt_bench`` sets COMPATIBLE unless the variable is already set, and every episode checks
-    that MKL runs the branch this names (``runner.mkl_branch``).
-    """
-    return os.environ.get("MKL_CBWR", "").strip().upper() or None
-
-
-def mkl_instructions() -> str | None:
-    """``MKL_ENABLE_INSTRUCTIONS``, a cap on the instruction set MKL may use (it changes MKL's rounding as a
-    CPU of that level would, unless ``MKL_CBWR=COMPATIBLE``), or None."""
-    return os.environ.get("MKL_ENABLE_INSTRUCTIONS", "").strip().upper() or None
 
 
 def package_versions() -> dict[str, str | None]:
