@@ -1,5 +1,6 @@
 """Shared fixtures: one embedding model per test session, loopback HTTP servers (chat completions, OpenVLA's
-/act). The view a blocked tracker sees after a turn: reflex_support.py."""
+/act). The view a blocked tracker sees after a turn: reflex_support.py; what an unusable remote answer does:
+remote_support.py."""
 
 from __future__ import annotations
 

@@ -10,6 +10,8 @@ from uc_evt_bench.runner.episode import Clock
 from uc_evt_bench.runner.loading import resolve
 from uc_evt_bench.runner.protocols import make_jobs
 
+from remote_support import assert_stops_for_the_step_and_is_counted
+
 
 def observation():
     rgb = np.arange(4 * 4 * 3, dtype=np.uint8).reshape(4, 4, 3)
@@ -38,11 +40,7 @@ def test_a_plain_json_list_answer_is_read_too():
                                        ("slow", "no answer within")])
 def test_an_unusable_answer_stops_the_tracker_for_that_step_and_is_counted(act_server, mode, why):
     act_server.mode, act_server.delay_s = mode, 1.0
-    agent = VLAAgent(base_url=act_server.base_url, timeout_s=0.3)
-    np.testing.assert_array_equal(agent.act(observation()), np.float32([0.0, 0.0]))
-    assert len(agent.failures) == 1 and why in agent.failures[0]
-    agent.reset()
-    assert agent.failures == []
+    assert_stops_for_the_step_and_is_counted(VLAAgent(base_url=act_server.base_url, timeout_s=0.3), observation(), why)
 
 
 def test_a_server_that_cannot_be_reached_raises_and_a_missing_view_is_refused(closed_port):

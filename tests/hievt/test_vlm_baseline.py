@@ -10,6 +10,8 @@ from uc_evt_bench.runner.episode import make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import make_jobs
 
+from remote_support import assert_stops_for_the_step_and_is_counted
+
 
 def agent_for(server, **kwargs) -> VLMAgent:
     return VLMAgent(OpenAIChatBackend(base_url=server.base_url, model="test-model", api_key="k", **kwargs))
@@ -56,10 +58,7 @@ def test_the_last_action_name_in_the_reply_is_taken(reply, name, rate):
 def test_an_unusable_answer_stops_the_tracker_for_that_step_and_is_counted(chat_server, mode, reply, why):
     chat_server.mode, chat_server.reply, chat_server.delay_s = mode, reply, 1.0
     agent = agent_for(chat_server, timeout_s=0.3)
-    np.testing.assert_array_equal(agent.act(observation("Follow the person.")), np.float32([0.0, 0.0]))
-    assert len(agent.failures) == 1 and why in agent.failures[0]
-    agent.reset()
-    assert agent.failures == []
+    assert_stops_for_the_step_and_is_counted(agent, observation("Follow the person."), why)
 
 
 def test_a_server_that_cannot_be_reached_raises(closed_port):
