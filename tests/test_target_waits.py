@@ -2,6 +2,7 @@
 ``target_lead_m`` (farther than that from the tracker, it walks no faster than its nominal speed)."""
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -86,6 +87,14 @@ def test_the_target_walks_no_faster_than_its_nominal_speed_while_its_follower_la
     # Without the field every walking step is at its segment's own speed, fast ones included.
     free = [(rho, f, v) for rho, f, v in _target_speeds(None, seed) if v > 0.0]
     assert any(f > 1.0 for _, f, _ in free) and all(v == pytest.approx(f) for _, f, v in free)
+
+
+def test_a_scene_file_names_its_user_or_gives_the_fields_but_not_both(tmp_path):
+    raw = json.loads((SCENES_DIR / "suburb.json").read_text())
+    assert raw["user"] == "keeps-follower" and "target_waits_s" not in raw  # the four fields come from the name
+    (tmp_path / "both.json").write_text(json.dumps({**raw, "target_waits_s": 3.0}))
+    with pytest.raises(ValueError, match="either \"user\" or the people's fields"):
+        SceneSpec.load(tmp_path / "both.json")
 
 
 def test_the_user_argument_gives_a_scene_the_other_split_s_people():

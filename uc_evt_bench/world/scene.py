@@ -37,7 +37,8 @@ class FurnitureKind:
 
 # How the target and the other people behave, as SceneSpec fields: "walks-on" is FlexibleRoom's (the paper's
 # target walks its route whatever the tracker does), "keeps-follower" the nine unseen scenes' user who waits for
-# and paces their follower. A training run may collect FlexibleRoom's data with either (docs/agap.md).
+# and paces their follower (their files name it as "user"). A training run may collect FlexibleRoom's data with
+# either (docs/agap.md).
 USER_MODELS = {
     "walks-on": {"people_clearance_m": 0.25, "target_waits_s": None, "target_lead_m": None, "people_give_way_s": None},
     "keeps-follower": {"people_clearance_m": 0.3, "target_waits_s": 1.0, "target_lead_m": 2.5, "people_give_way_s": 1.0},
@@ -93,7 +94,12 @@ class SceneSpec:
 
     @classmethod
     def load(cls, path: str | Path) -> "SceneSpec":
+        """A scene file: the fields above, and optionally ``"user"`` (a ``USER_MODELS`` name) for the people's."""
         raw = json.loads(Path(path).read_text())
+        user = raw.pop("user", None)
+        if user is not None and set(raw) & set(USER_MODELS["walks-on"]):
+            raise ValueError(f"{path}: give either \"user\" or the people's fields {sorted(USER_MODELS['walks-on'])}, "
+                             "not both")
         tup = lambda rows: tuple(tuple(r) for r in rows)  # noqa: E731
         kinds = tuple(FurnitureKind(f["kind"], f["category"], tuple(tuple(map(float, q)) for q in f["parts"]),
                                     tup(f.get("rgb", ()))) for f in raw.pop("furniture"))
@@ -106,7 +112,7 @@ class SceneSpec:
                    terrain=tuple(TerrainPiece.from_dict(t) for t in raw.pop("terrain", ())),
                    terrain_rgb=tup(raw.pop("terrain_rgb", ())), random_kinds=tuple(raw.pop("random_kinds", ())),
                    vehicles=tuple(Lane.from_dict(v) for v in raw.pop("vehicles", ())),
-                   textures=tuple(raw.pop("textures", ())), **raw)
+                   textures=tuple(raw.pop("textures", ())), **raw).with_user(user)
 
 
 @dataclass
