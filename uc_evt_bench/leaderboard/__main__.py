@@ -1,8 +1,11 @@
-"""``python -m uc_evt_bench.leaderboard verify PATH... | build [DIR] | record ...`` (docs/leaderboard.md).
+"""``python -m uc_evt_bench.leaderboard verify PATH... | build [DIR] | compare FILE... | record ...``
+(docs/leaderboard.md).
 
 - ``verify PATH...``: each PATH is a submission folder or a folder of them
   (``leaderboard/``); prints what is wrong and where; exit 1 if any is rejected.
 - ``build [DIR]``: writes DIR/README.md, leaderboard.csv and the plots (DIR: ``leaderboard``).
+- ``compare FILE...``: agents' results files against the first one's agent, paired episode by episode
+  (episodes won and lost, the sign test, the return difference); exit 1 if they cannot be compared.
 - ``record ...``: the video and trace recorder, ``python -m uc_evt_bench.video``.
 """
 
@@ -25,6 +28,9 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--replay-seed", type=int, default=None, help="draws the replayed sample (default: fresh)")
     b = sub.add_parser("build", help="write README.md, leaderboard.csv and the plots")
     b.add_argument("folder", nargs="?", type=Path, default=Path("leaderboard"))
+    c = sub.add_parser("compare", help="agents against a base on the same episodes: won, lost, sign test")
+    c.add_argument("files", nargs="+", type=Path, help="results files; those of one agent are pooled")
+    c.add_argument("--base", default=None, help="the agent spec to compare against (default: the first file's)")
     sub.add_parser("record", help="videos and traces of chosen episodes (python -m uc_evt_bench.video --help)",
                    add_help=False)
     return p
@@ -37,6 +43,16 @@ def main(argv: list[str] | None = None) -> int:
 
         return record(argv[1:])
     args = parser().parse_args(argv)
+    if args.command == "compare":
+        from uc_evt_bench.leaderboard.compare import CompareError, compare_files, format_comparison
+
+        try:
+            comparisons = compare_files(args.files, args.base)
+        except CompareError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 1
+        print("\n\n".join(format_comparison(c) for c in comparisons))
+        return 0
     if args.command == "verify":
         folders = [f for path in args.paths for f in submission_folders(path)]
         if not folders:
