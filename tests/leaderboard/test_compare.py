@@ -5,12 +5,12 @@ import pytest
 from board_support import REPO
 from uc_evt_bench.jsonfile import write_json
 from uc_evt_bench.leaderboard.__main__ import main
-from uc_evt_bench.leaderboard.compare import ALL, CompareError, compare_files, sign_test_p
+from uc_evt_bench.leaderboard.compare import ALL, UNSEEN, CompareError, compare_files, sign_test_p
 
 
-def results(path, spec, outcomes, condition="switches=1", first_seed=0):
+def results(path, spec, outcomes, condition="switches=1", first_seed=0, env_id="UCEVT-FlexibleRoom-v0"):
     """A results file whose episode k (seed first_seed + k) reached the horizon where outcomes[k] is true."""
-    episodes = [{"env_id": "UCEVT-FlexibleRoom-v0", "env_version": 0, "condition": condition,
+    episodes = [{"env_id": env_id, "env_version": 0, "condition": condition,
                  "env_kwargs": {"n_switches": 1}, "seed": first_seed + k, "max_steps": 500,
                  "length": 500 if ok else 120, "return": 400.0 if ok else 90.0} for k, ok in enumerate(outcomes)]
     write_json(path, {"agent": {"spec": spec}, "episodes": episodes})
@@ -46,6 +46,18 @@ def test_files_of_one_agent_are_pooled_and_cells_add_up(tmp_path):
     assert cells == {"UCEVT-FlexibleRoom-v0[switches=1]": (2, 1, 0), "UCEVT-FlexibleRoom-v0[switches=2]": (2, 1, 0),
                      ALL: (4, 2, 0)}
     assert (c.only_base, c.only_other) == (0, 1)  # b's third switches=2 episode has no partner
+
+
+def test_the_main_protocol_also_pools_the_unseen_scenes_as_the_board_ranks(tmp_path):
+    files = []
+    for spec, outcomes in (("a", [True, False, False]), ("b", [False, True, True])):
+        for scene, ok in zip(("FlexibleRoom", "Suburb", "RoofCity"), outcomes):
+            files.append(results(tmp_path / f"{spec}_{scene}.json", spec, [ok], condition="default",
+                                 env_id=f"UCEVT-{scene}-v0"))
+    (c,) = compare_files(files)
+    assert [r.cell for r in c.rows] == ["UCEVT-FlexibleRoom-v0", "UCEVT-RoofCity-v0", "UCEVT-Suburb-v0", UNSEEN, ALL]
+    pooled = {r.cell: (r.n, r.won, r.lost) for r in c.rows[-2:]}
+    assert pooled == {UNSEEN: (2, 2, 0), ALL: (3, 2, 1)}  # FlexibleRoom, lost, is outside the unseen pool
 
 
 def test_the_base_is_chosen_by_name_and_bad_input_says_what_was_expected(tmp_path):

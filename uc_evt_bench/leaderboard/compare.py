@@ -26,12 +26,15 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from uc_evt_bench import registry
 from uc_evt_bench.jsonfile import READ_ERRORS, read_json
 from uc_evt_bench.leaderboard.tables import short
 from uc_evt_bench.runner.metrics import bootstrap_ci, condition_key
 from uc_evt_bench.runner.results import record_id
 
 ALL = "all"  # the row that pools every cell
+UNSEEN = "unseen"  # the row that pools the unseen scenes' cells, when the files hold several and more
+UNSEEN_IDS = frozenset(registry.env_ids("unseen"))
 
 
 class CompareError(ValueError):
@@ -119,7 +122,7 @@ def paired_row(cell: str, pairs: Sequence[tuple[dict, dict]]) -> PairedRow:
 class Comparison:
     base: str
     other: str
-    rows: tuple[PairedRow, ...]  # one per cell, then ALL
+    rows: tuple[PairedRow, ...]  # one per cell, then UNSEEN (main) and ALL
     only_base: int  # episodes the base played and the other did not
     only_other: int
 
@@ -133,6 +136,9 @@ def compare(base: Mapping[tuple, dict], other: Mapping[tuple, dict], base_name: 
     for k in shared:
         cells.setdefault(condition_key(base[k]), []).append((base[k], other[k]))
     rows = [paired_row(c, cells[c]) for c in sorted(cells)]
+    unseen = [p for c in sorted(cells) for p in cells[c] if p[0]["env_id"] in UNSEEN_IDS]
+    if 1 < len({b["env_id"] for b, _ in unseen}) and len(unseen) < len(shared):  # main: the board's ranking pool
+        rows.append(paired_row(UNSEEN, unseen))
     if len(rows) > 1:
         rows.append(paired_row(ALL, [p for c in sorted(cells) for p in cells[c]]))
     return Comparison(base_name, other_name, tuple(rows), len(base) - len(shared), len(other) - len(shared))
@@ -151,7 +157,7 @@ def compare_files(paths: Sequence[str | Path], base: str | None = None) -> list[
 
 def format_comparison(c: Comparison) -> str:
     head = ("cell", "n", "base SR", "SR", "won", "lost", "net", "noise", "p (sign test)", "ΔAR [95 %]")
-    rows = [(r.cell if r.cell == ALL else short(r.cell), str(r.n), f"{r.base_successes / r.n:.3f}",
+    rows = [(r.cell if r.cell in (ALL, UNSEEN) else short(r.cell), str(r.n), f"{r.base_successes / r.n:.3f}",
              f"{r.successes / r.n:.3f}", str(r.won), str(r.lost), f"{r.net:+d}", f"±{r.noise:.1f}",
              f"{r.p_value:.3g}", f"{r.ar_difference:+.1f} [{r.ar_interval[0]:+.1f}, {r.ar_interval[1]:+.1f}]")
             for r in c.rows]
