@@ -29,7 +29,7 @@ import numpy as np
 from uc_evt_bench import registry
 from uc_evt_bench.jsonfile import READ_ERRORS, read_json
 from uc_evt_bench.leaderboard.tables import short
-from uc_evt_bench.runner.metrics import bootstrap_ci, condition_key
+from uc_evt_bench.runner.metrics import bootstrap_ci, condition_key, successes
 from uc_evt_bench.runner.results import record_id
 
 ALL = "all"  # the row that pools every cell
@@ -45,11 +45,6 @@ def episode_key(record: Mapping) -> tuple:
     """What makes two records the same episode: env, condition, seed, horizon and env arguments."""
     return (*record_id(record), int(record["max_steps"]), record.get("env_version"),
             json.dumps(record.get("env_kwargs", {}), sort_keys=True))
-
-
-def reached_horizon(record: Mapping) -> bool:
-    """SR's test (``metrics.successes``): the episode ran to its horizon."""
-    return record["length"] >= record["max_steps"]
 
 
 def sign_test_p(won: int, lost: int) -> float:
@@ -111,8 +106,8 @@ class PairedRow:
 
 def paired_row(cell: str, pairs: Sequence[tuple[dict, dict]]) -> PairedRow:
     """``pairs``: (base record, other record) of the same episodes."""
-    base = np.array([reached_horizon(b) for b, _ in pairs])
-    other = np.array([reached_horizon(o) for _, o in pairs])
+    base = successes([b for b, _ in pairs]).astype(bool)  # SR's test: the episode ran to its horizon
+    other = successes([o for _, o in pairs]).astype(bool)
     diff = [float(o["return"]) - float(b["return"]) for b, o in pairs]
     return PairedRow(cell, len(pairs), int(base.sum()), int(other.sum()), int((other & ~base).sum()),
                      int((base & ~other).sum()), float(np.mean(diff)), bootstrap_ci(diff))
@@ -120,6 +115,8 @@ def paired_row(cell: str, pairs: Sequence[tuple[dict, dict]]) -> PairedRow:
 
 @dataclass(frozen=True)
 class Comparison:
+    """One agent (``other``) against the base, on the episodes both played."""
+
     base: str
     other: str
     rows: tuple[PairedRow, ...]  # one per cell, then UNSEEN (main) and ALL
@@ -135,12 +132,14 @@ def compare(base: Mapping[tuple, dict], other: Mapping[tuple, dict], base_name: 
     cells: dict[str, list] = {}
     for k in shared:
         cells.setdefault(condition_key(base[k]), []).append((base[k], other[k]))
-    rows = [paired_row(c, cells[c]) for c in sorted(cells)]
-    unseen = [p for c in sorted(cells) for p in cells[c] if p[0]["env_id"] in UNSEEN_IDS]
+    cells = dict(sorted(cells.items()))
+    rows = [paired_row(c, pairs) for c, pairs in cells.items()]
+    everything = [p for pairs in cells.values() for p in pairs]
+    unseen = [p for p in everything if p[0]["env_id"] in UNSEEN_IDS]
     if 1 < len({b["env_id"] for b, _ in unseen}) and len(unseen) < len(shared):  # main: the board's ranking pool
         rows.append(paired_row(UNSEEN, unseen))
     if len(rows) > 1:
-        rows.append(paired_row(ALL, [p for c in sorted(cells) for p in cells[c]]))
+        rows.append(paired_row(ALL, everything))
     return Comparison(base_name, other_name, tuple(rows), len(base) - len(shared), len(other) - len(shared))
 
 

@@ -245,7 +245,8 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator) -> 
 
 def rounding_differs(versions: dict) -> str | None:
     """None when a network here rounds as it did where the file was made (the same CPU kind and MKL settings,
-    or any two x86 CPUs with MKL held to its COMPATIBLE branch, ``runner.mkl_branch.blas_mode``); else how they differ."""
+    or any two x86 CPUs with MKL held to its COMPATIBLE branch, ``runner.mkl_branch.blas_mode``); else how they
+    differ."""
     made_on, mode, cap = versions.get("cpu"), versions.get("mkl_cbwr"), versions.get("mkl_instructions")
     here = cpu_kind()
     if mode == blas_mode():

@@ -45,7 +45,6 @@ def mkl_instructions() -> str | None:
     return os.environ.get("MKL_ENABLE_INSTRUCTIONS", "").strip().upper() or None
 
 
-
 @lru_cache(maxsize=1)
 def _cbwr_get(torch_dir: str):
     try:

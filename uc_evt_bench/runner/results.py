@@ -22,8 +22,8 @@ from typing import Iterable
 
 from uc_evt_bench.jsonfile import READ_ERRORS, read_json, write_json
 from uc_evt_bench.runner.episode import TIMING_KEY
-from uc_evt_bench.runner.mkl_branch import blas_mode, mkl_instructions
 from uc_evt_bench.runner.metrics import aggregate
+from uc_evt_bench.runner.mkl_branch import blas_mode, mkl_instructions
 from uc_evt_bench.runner.protocols import EpisodeJob
 
 SCHEMA_VERSION = 1
