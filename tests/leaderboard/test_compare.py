@@ -51,11 +51,13 @@ def test_files_of_one_agent_are_pooled_and_cells_add_up(tmp_path):
 def test_the_main_protocol_also_pools_the_unseen_scenes_as_the_board_ranks(tmp_path):
     files = []
     for spec, outcomes in (("a", [True, False, False]), ("b", [False, True, True])):
-        for scene, ok in zip(("FlexibleRoom", "Suburb", "RoofCity"), outcomes):
+        for scene, ok in zip(("FlexibleRoom", "Suburb", "BrassGardens"), outcomes):
             files.append(results(tmp_path / f"{spec}_{scene}.json", spec, [ok], condition="default",
                                  env_id=f"UCEVT-{scene}-v0"))
     (c,) = compare_files(files)
-    assert [r.cell for r in c.rows] == ["UCEVT-FlexibleRoom-v0", "UCEVT-RoofCity-v0", "UCEVT-Suburb-v0", UNSEEN, ALL]
+    # the board's order: the training scene first, then the unseen ones as registered
+    assert [r.cell for r in c.rows] == ["UCEVT-FlexibleRoom-v0", "UCEVT-BrassGardens-v0", "UCEVT-Suburb-v0", UNSEEN,
+                                        ALL]
     pooled = {r.cell: (r.n, r.won, r.lost) for r in c.rows[-2:]}
     assert pooled == {UNSEEN: (2, 2, 0), ALL: (3, 2, 1)}  # FlexibleRoom, lost, is outside the unseen pool
 

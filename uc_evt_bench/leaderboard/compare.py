@@ -35,6 +35,14 @@ from uc_evt_bench.runner.results import record_id
 ALL = "all"  # the row that pools every cell
 UNSEEN = "unseen"  # the row that pools the unseen scenes' cells, when the files hold several and more
 UNSEEN_IDS = frozenset(registry.env_ids("unseen"))
+SCENE_ORDER = registry.env_ids("train") + registry.env_ids("unseen")
+
+
+def board_order(record: Mapping) -> tuple:
+    """Cells as the board lists them: the training scene, then the unseen ones in registry order; conditions
+    (speeds, switch counts) in order within a scene."""
+    order = SCENE_ORDER.index(record["env_id"]) if record["env_id"] in SCENE_ORDER else len(SCENE_ORDER)
+    return order, record["env_id"], condition_key(record)
 
 
 class CompareError(ValueError):
@@ -132,7 +140,7 @@ def compare(base: Mapping[tuple, dict], other: Mapping[tuple, dict], base_name: 
     cells: dict[str, list] = {}
     for k in shared:
         cells.setdefault(condition_key(base[k]), []).append((base[k], other[k]))
-    cells = dict(sorted(cells.items()))
+    cells = dict(sorted(cells.items(), key=lambda item: board_order(item[1][0][0])))
     rows = [paired_row(c, pairs) for c, pairs in cells.items()]
     everything = [p for pairs in cells.values() for p in pairs]
     unseen = [p for p in everything if p[0]["env_id"] in UNSEEN_IDS]
