@@ -42,7 +42,7 @@ def board_order(record: Mapping) -> tuple:
     """Cells as the board lists them: the training scene, then the unseen ones in registry order; conditions
     (speeds, switch counts) in order within a scene."""
     order = SCENE_ORDER.index(record["env_id"]) if record["env_id"] in SCENE_ORDER else len(SCENE_ORDER)
-    return order, record["env_id"], condition_key(record)
+    return order, condition_key(record)  # the key starts with the env id, so unknown scenes sort by name
 
 
 class CompareError(ValueError):
