@@ -35,7 +35,8 @@ SCENES = _table()
 
 
 def env_ids(split: str | None = None) -> list[str]:
-    """Registered ids, optionally of one split ("train" or "unseen")."""
+    """Registered ids, optionally of one split ("train" or "unseen"), in the board's order: the training scene
+    first, then the unseen ones by name."""
     return [row.env_id for row in SCENES if split is None or row.split == split]
 
 

@@ -35,7 +35,7 @@ from uc_evt_bench.runner.results import record_id
 ALL = "all"  # the row that pools every cell
 UNSEEN = "unseen"  # the row that pools the unseen scenes' cells, when the files hold several and more
 UNSEEN_IDS = frozenset(registry.env_ids("unseen"))
-SCENE_ORDER = registry.env_ids("train") + registry.env_ids("unseen")
+SCENE_ORDER = registry.env_ids()
 
 
 def board_order(record: Mapping) -> tuple:

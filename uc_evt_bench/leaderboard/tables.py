@@ -87,11 +87,8 @@ def ranked(rows: list[Entry]) -> list[tuple[int | None, Entry]]:
 def columns(protocol: str, rows: list[Entry]) -> list[str]:
     """The aggregate keys in the protocol's order: main lists the training scene first, then the unseen ones."""
     present = {k for e in rows for k in e.cells}
-    if protocol == "main":
-        order = registry.env_ids("train") + registry.env_ids("unseen")
-    else:
-        proto = PROTOCOLS[protocol]
-        order = [c.key for env in proto.default_scenes() for c in proto.conditions(env)]
+    proto = PROTOCOLS[protocol]
+    order = [c.key for env in proto.default_scenes() for c in proto.conditions(env)]
     return [k for k in order if k in present] + sorted(present - set(order))
 
 
