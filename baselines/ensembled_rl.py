@@ -39,16 +39,13 @@ class EnsembledRL:
     privileged = False
 
     def __init__(self, weights_dir: str | Path = DEFAULT_WEIGHTS_DIR, backend: str = "embedded", aligner=None):
-        import torch
-
-        from uc_evt_bench.hievt.agap.policy import load_policy  # torch only when an agent is made
+        from uc_evt_bench.hievt.agap.policy import load_control_policy  # torch only when an agent is made
         from uc_evt_bench.hievt.aligner import SemanticSpatialGoalAligner
 
-        torch.set_num_threads(1)
         weights_dir = Path(weights_dir)
         self.members = {}
         for name in MEMBERS:
-            policy = load_policy(weights_dir / f"{name}.pt")
+            policy = load_control_policy(weights_dir / f"{name}.pt")
             if policy.cfg.goal_input != "none":
                 raise ValueError(f"{weights_dir / name}.pt takes a goal ({policy.cfg.goal_input!r}); an ensembled-RL "
                                  "member must be trained with --goal-input none")

@@ -16,11 +16,10 @@ import time
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 import uc_evt_bench  # noqa: F401
 from uc_evt_bench.data.records import goal_box
-from uc_evt_bench.hievt.agap.policy import load_policy
+from uc_evt_bench.hievt.agap.policy import load_control_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
 from uc_evt_bench.hievt.search import SearchReflexes
 from uc_evt_bench.oracle import StatePIDOracle
@@ -50,8 +49,7 @@ def main() -> None:
     ap.add_argument("--reflexes", choices=("none", "all", "no-slide"), default="none")
     ap.add_argument("--env", default="UCEVT-FlexibleRoom-v0", help="the scene the masks come from")
     args = ap.parse_args()
-    torch.set_num_threads(1)
-    policy = load_policy(args.weights)
+    policy = load_control_policy(args.weights)  # the agents' way: one torch thread
     reflexes = None if args.reflexes == "none" else SearchReflexes(wall_slide=args.reflexes == "all")
     frames = rollout(args.steps + args.warmup, env_id=args.env)
     policy.reset()

@@ -7,7 +7,7 @@ import torch
 from uc_evt_bench.hievt.agap.config import AGAPConfig
 from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
-from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_control_policy, load_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
 
 
@@ -94,3 +94,16 @@ def test_a_target_only_policy_reloads_as_one_and_ignores_the_scene(tmp_path):
     a0 = categories.act(target_only, box)
     categories.reset()
     assert not np.array_equal(a0, categories.act(with_walls, box))
+
+
+def test_an_agents_policy_runs_on_one_torch_thread_and_acts_as_the_file_says():
+    threads = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)
+        policy = load_control_policy(DEFAULT_WEIGHTS)
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(threads)
+    plain, mask, box = load_policy(DEFAULT_WEIGHTS), np.zeros((64, 64, 3), np.uint8), (0.5, 0.5, 0.1, 0.3)
+    mask[20:40, 30:36] = 255
+    np.testing.assert_array_equal(policy.act(mask, box), plain.act(mask, box))

@@ -35,15 +35,10 @@ class HIEVTAgent:
 
     def __init__(self, weights: str | Path = DEFAULT_WEIGHTS, backend: str = "embedded", asynchronous: bool = False,
                  aligner=None, reflexes: SearchReflexes | None = None):
-        import torch
-
-        from uc_evt_bench.hievt.agap.policy import load_policy  # torch only when an agent is made
+        from uc_evt_bench.hievt.agap.policy import load_control_policy  # torch only when an agent is made
         from uc_evt_bench.hievt.aligner import SemanticSpatialGoalAligner
 
-        # One control step is too small to split across threads; extra threads only fight the
-        # runner's other worker processes for the cores.
-        torch.set_num_threads(1)
-        self.policy = load_policy(weights)
+        self.policy = load_control_policy(weights)
         self.aligner = aligner or SemanticSpatialGoalAligner(backend=backend)
         self.asynchronous = asynchronous
         self.reflexes = reflexes  # None: the paper's agent, AGAP acts on every step

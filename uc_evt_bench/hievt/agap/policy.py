@@ -80,3 +80,10 @@ def load_policy(path: str | Path) -> AGAPPolicy:
     """A policy file written by ``AGAPPolicy.save`` (or a training checkpoint's ``policy`` entry), weights only."""
     d = torch.load(path, map_location="cpu", weights_only=True)
     return AGAPPolicy.from_dict(d.get("policy", d))
+
+
+def load_control_policy(path: str | Path) -> AGAPPolicy:
+    """``load_policy`` for an agent's control loop, with torch held to one thread: one control step is too small
+    to split across threads, and extra threads only fight the runner's other worker processes for the cores."""
+    torch.set_num_threads(1)
+    return load_policy(path)
