@@ -13,4 +13,5 @@ def test_quick_start_runs(capsys):
     exec(compile(code, "README.md quick start", "exec"), {})
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].endswith("(64, 64, 3)")
-    assert printed[-1].split()[0] in ("lost", "collision", "max_steps")
+    assert printed[1].split()[0] in ("lost", "collision", "max_steps")
+    assert printed[2].startswith("(2, 64, 64, 3) ('") and printed[2].count("', '") == 1  # two envs' texts

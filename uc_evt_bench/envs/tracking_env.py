@@ -56,7 +56,9 @@ class UCEVTEnv(gym.Env):
     of Table 4, ``envs_assets/instructions/table4.json``). It samples a text,
     checks membership, and reproduces under a seed. Absolute instructions set
     (rho*, theta*); relative ones change the goal in force by (Δrho, Δtheta),
-    kept within rho* ∈ [200, 600] cm, theta* ∈ [-25°, 25°].
+    kept within rho* ∈ [200, 600] cm, theta* ∈ [-25°, 25°]. In gymnasium's
+    vector envs (``gym.make_vec``, sync or async) a batch of instructions is
+    a tuple of texts; ``AsyncVectorEnv`` passes each as its row in the table.
 
     ## Action space
     ``Box(-1, 1, (2,), float32)``: ``[0]`` linear velocity × 100 cm/s (forward

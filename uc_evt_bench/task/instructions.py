@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium.spaces import Space
+from gymnasium.vector.utils import create_shared_memory, read_from_shared_memory, write_to_shared_memory
 
 from uc_evt_bench.assets import ASSETS
 from uc_evt_bench.task.goals import Goal, shifted
@@ -71,6 +74,7 @@ class InstructionSpace(Space[str]):
     def __init__(self, instructions: Sequence[Instruction], seed: int | np.random.Generator | None = None):
         self.instructions = tuple(instructions)
         self._by_text = {i.text: i for i in self.instructions}
+        self._row = {i.text: k for k, i in enumerate(self.instructions)}
         super().__init__(dtype=str, seed=seed)
 
     def sample(self, mask: Any = None, probability: Any = None) -> str:
@@ -84,6 +88,12 @@ class InstructionSpace(Space[str]):
     def lookup(self, text: str) -> Instruction:
         return self._by_text[text]
 
+    def row(self, text: str) -> int:
+        """The text's row in the table."""
+        if text not in self._row:
+            raise ValueError(f"{text!r} is not one of this space's {len(self.instructions)} instruction texts")
+        return self._row[text]
+
     @property
     def is_np_flattenable(self) -> bool:
         return False
@@ -93,3 +103,55 @@ class InstructionSpace(Space[str]):
 
     def __eq__(self, other: Any) -> bool:
         return isinstance(other, InstructionSpace) and self.instructions == other.instructions
+
+
+class InstructionRows(Sequence):
+    """A vector of envs' instructions, read live from their rows in shared memory.
+
+    gymnasium's ``AsyncVectorEnv`` reads its shared memory once and hands out that reading after every step, so
+    the reading must be a view, as it is for numpy observations. A copy of it (``copy.deepcopy``, which
+    ``AsyncVectorEnv`` makes unless ``copy=False``, or a pickle) is the tuple of texts ``SyncVectorEnv`` gives.
+    """
+
+    def __init__(self, texts: tuple[str, ...], rows: np.ndarray):
+        self._texts, self._rows = texts, rows
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __getitem__(self, k):
+        return tuple(self)[k] if isinstance(k, slice) else self._texts[int(self._rows[k])]
+
+    def __eq__(self, other: Any) -> bool:
+        return tuple(self) == (tuple(other) if isinstance(other, InstructionRows) else other)
+
+    __hash__ = None  # it changes under the holder, as a numpy view does
+
+    def __deepcopy__(self, memo) -> tuple[str, ...]:
+        return tuple(self)
+
+    def __reduce__(self):
+        return tuple, (tuple(self),)
+
+    def __repr__(self) -> str:
+        return f"InstructionRows({tuple(self)!r})"
+
+
+# A custom space must give AsyncVectorEnv its shared memory: an instruction travels as its row in the table.
+@create_shared_memory.register(InstructionSpace)
+def _create_instruction_memory(space: InstructionSpace, n: int = 1, ctx=mp):
+    return ctx.Array(np.dtype(np.int32).char, n)
+
+
+def _rows(shared_memory) -> np.ndarray:
+    return np.frombuffer(shared_memory.get_obj(), dtype=np.int32)
+
+
+@read_from_shared_memory.register(InstructionSpace)
+def _read_instructions(space: InstructionSpace, shared_memory, n: int = 1) -> InstructionRows:
+    return InstructionRows(tuple(i.text for i in space.instructions), _rows(shared_memory)[:n])
+
+
+@write_to_shared_memory.register(InstructionSpace)
+def _write_instruction(space: InstructionSpace, index: int, value: str, shared_memory) -> None:
+    _rows(shared_memory)[index] = space.row(value)
