@@ -59,6 +59,8 @@ class UCEVTEnv(gym.Env):
     kept within rho* ∈ [200, 600] cm, theta* ∈ [-25°, 25°]. In gymnasium's
     vector envs (``gym.make_vec``, sync or async) a batch of instructions is
     a tuple of texts; ``AsyncVectorEnv`` passes each as its row in the table.
+    The space's "zero" (``FrameStackObservation(padding_type="zero")``) is
+    the table's first text.
 
     ## Action space
     ``Box(-1, 1, (2,), float32)``: ``[0]`` linear velocity × 100 cm/s (forward

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from gymnasium.spaces import Space
 from gymnasium.vector.utils import create_shared_memory, read_from_shared_memory, write_to_shared_memory
+from gymnasium.wrappers.utils import create_zero_array
 
 from uc_evt_bench.assets import ASSETS
 from uc_evt_bench.task.goals import Goal, shifted
@@ -155,3 +156,9 @@ def _read_instructions(space: InstructionSpace, shared_memory, n: int = 1) -> In
 @write_to_shared_memory.register(InstructionSpace)
 def _write_instruction(space: InstructionSpace, index: int, value: str, shared_memory) -> None:
     _rows(shared_memory)[index] = space.row(value)
+
+
+@create_zero_array.register(InstructionSpace)
+def _first_instruction(space: InstructionSpace) -> str:
+    """What a "zero" instruction is (``FrameStackObservation(padding_type="zero")`` pads with it): the first text."""
+    return space.instructions[0].text

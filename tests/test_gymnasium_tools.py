@@ -1,5 +1,5 @@
-"""gymnasium's vector envs over a UC-EVT scene: the async one (worker processes, shared memory) gives the sync one's
-observations, the instruction texts included."""
+"""gymnasium's own tools over a UC-EVT scene: the async vector env (worker processes, shared memory) gives the sync
+one's observations, the instruction texts included, and the frame stack pads as the space says."""
 
 import copy
 import pickle
@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector.utils import create_shared_memory, read_from_shared_memory, write_to_shared_memory
+from gymnasium.wrappers import FrameStackObservation
 
 from uc_evt_bench.task.instructions import InstructionRows, InstructionSpace, load_instructions
 
@@ -64,3 +65,15 @@ def test_an_instruction_travels_as_its_row_in_the_table():
     assert read[1:] == (space.instructions[0].text, space.instructions[41].text)
     with pytest.raises(ValueError, match="is not one of this space's 42 instruction texts"):
         write_to_shared_memory(space, 0, "Follow me closely.", memory)
+
+
+def test_a_frame_stack_pads_with_blank_masks_and_the_first_instruction_of_the_table():
+    env = FrameStackObservation(gym.make(ENV_ID), 3, padding_type="zero")
+    first = env.unwrapped.instruction_space.instructions[0].text
+    obs, _ = env.reset(seed=0)
+    assert obs["mask"].shape == (3, 64, 64, 3) and obs["mask"][:2].max() == 0 and obs["mask"][2].max() == 255
+    assert obs["instruction"][:2] == (first, first) and obs["instruction"][2] != first  # seed 0 starts on another
+    assert obs in env.observation_space
+    obs = env.step(np.zeros(2, np.float32))[0]
+    assert obs["instruction"][0] == first and obs["instruction"][1:] == (obs["instruction"][2],) * 2
+    env.close()
