@@ -1,6 +1,7 @@
 """AGAP's variants for Table 3 and the ensembled-RL members: goal as a vector or absent, the rho/theta reward,
 single-goal data."""
 
+import dataclasses
 import math
 
 import minari
@@ -155,3 +156,34 @@ def test_behaviour_cloning_pulls_the_policys_mode_to_the_teacher(tiny_root):
             algo.update(data.sample(rng, starts, 16, 8))
         errors[weight] = clone_error(algo)
     assert errors[50.0] < 0.6 * errors[0.0]
+
+
+def test_an_action_scale_outside_half_to_one_is_refused():
+    for scale in (0.3, 1.2):
+        with pytest.raises(ValueError, match=r"action_scale must be in \[0.5, 1\]"):
+            AGAPConfig(action_scale=scale)
+
+
+def test_a_scaled_actor_learns_the_data_in_its_units_and_acts_in_the_envs(tmp_path, tiny_root):
+    with datasets_root(tiny_root):
+        data = OfflineData.from_minari(minari.load_dataset("test/flexibleroom/tiny-v0"))
+    batch = data.sample(np.random.default_rng(0), data.sequence_starts(8), 4, 8)
+    scaled = CQLSAC(AGAPConfig(action_scale=0.8), SMALL, seed=1)
+    # The same update as the unscaled algorithm's on the data's actions times 0.8, to the last bit.
+    plain = CQLSAC(AGAPConfig(), SMALL, seed=1)
+    torch.manual_seed(5)
+    scaled_losses = scaled.update(batch)
+    torch.manual_seed(5)
+    plain_losses = plain.update(dataclasses.replace(batch, action=batch.action * 0.8))
+    assert scaled_losses == plain_losses
+    # Acting, the actor's tanh output is divided by 0.8 and clipped to the env's box, and the file keeps the scale.
+    policy = AGAPPolicy(AGAPConfig(action_scale=0.8), scaled.trunk, scaled.actor)
+    policy.save(tmp_path / "p.pt")
+    reloaded, unscaled = load_policy(tmp_path / "p.pt"), AGAPPolicy(AGAPConfig(), scaled.trunk, scaled.actor)
+    assert reloaded.cfg.action_scale == 0.8
+    masks = (np.random.default_rng(2).random((6, 64, 64, 3)) * 255).astype(np.uint8)
+    for mask in masks:
+        actor_units = unscaled.act(mask, (0.5, 0.5, 0.1, 0.3))
+        expected = np.clip(actor_units / np.float32(0.8), -1.0, 1.0)
+        np.testing.assert_allclose(reloaded.act(mask, (0.5, 0.5, 0.1, 0.3)), expected, rtol=1e-6)
+    np.testing.assert_array_equal(reloaded._env_command(np.float32([0.5, -0.9])), [0.625, -1.0])  # -1.125 clipped

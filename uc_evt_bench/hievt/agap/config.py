@@ -27,12 +27,19 @@ class AGAPConfig:
     # What of the mask the aligner sees: "categories" (every category's grey level: target 255, the rest 96–124)
     # or "target" (the target's silhouette alone, 1/0), which leaves no scene context to tie distance to.
     mask_input: str = "categories"
+    # Not in the paper: the actor's units are this times the env's command. Training multiplies the data's actions
+    # by it and acting divides the actor's by it (clipped to the env's [-1, 1]), so below 1 the tanh-squashed actor
+    # reaches the teacher's full-rate commands at a finite mean. 1: the paper's (the actor's ±1 is the env's).
+    action_scale: float = 1.0
 
     def __post_init__(self):
         if self.goal_input not in GOAL_INPUTS:
             raise ValueError(f"goal_input must be one of {GOAL_INPUTS}, got {self.goal_input!r}")
         if self.mask_input not in MASK_INPUTS:
             raise ValueError(f"mask_input must be one of {MASK_INPUTS}, got {self.mask_input!r}")
+        if not 0.5 <= self.action_scale <= 1.0:
+            raise ValueError(f"action_scale must be in [0.5, 1] (the actor's ±1 as a share of the env's), "
+                             f"got {self.action_scale!r}")
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ the target needs no second encoder pass: only the critic heads have Polyak targe
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 
 import torch
@@ -36,6 +37,8 @@ class CQLSAC:
 
     def update(self, batch: SequenceBatch) -> dict[str, float]:
         cfg, n, a_dim = self.cfg, self.cfg.cql_n_actions, self.agap.action_dim
+        if self.agap.action_scale != 1.0:  # the teacher's commands in the actor's units
+            batch = dataclasses.replace(batch, action=batch.action * self.agap.action_scale)
         x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input)
         z, h, _ = self.trunk(x, goal=goal)
         predicted_iou = self.trunk.aligner.reward_head(z).squeeze(-1)

@@ -37,14 +37,20 @@ class AGAPPolicy:
                                     torch.as_tensor(goal_box, dtype=torch.float32)[None, None], self.cfg.mask_input)
             _, h, self._state = self.trunk(x, self._state, goal)
             action, _ = self.actor(h[0, 0], deterministic=False)
-            return action.numpy().astype(np.float32)
+            return self._env_command(action.numpy())
         # The control-loop path: one frame, the actor's mode, no log-probability.
         x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input)
         goal = None if goal is None else torch.from_numpy(goal)[None]
         z = self.trunk.aligner(torch.from_numpy(x)[None].contiguous(memory_format=torch.channels_last), goal)
         h, self._state = self.trunk.lstm(z[None], self._state)
         mean = self.actor.net(h[0, 0])[: self.cfg.action_dim]
-        return torch.tanh(mean).numpy().astype(np.float32)
+        return self._env_command(torch.tanh(mean).numpy())
+
+    def _env_command(self, action: np.ndarray) -> np.ndarray:
+        """The actor's action in the env's units (``AGAPConfig.action_scale``)."""
+        if self.cfg.action_scale == 1.0:
+            return action.astype(np.float32)
+        return np.clip(action / self.cfg.action_scale, -1.0, 1.0).astype(np.float32)
 
     def to_dict(self, storage_dtype: torch.dtype = torch.float32) -> dict:
         """The policy file's contents; ``storage_dtype=torch.float16`` halves the file (see ``save``)."""
