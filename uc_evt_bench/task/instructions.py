@@ -74,7 +74,6 @@ class InstructionSpace(Space[str]):
 
     def __init__(self, instructions: Sequence[Instruction], seed: int | np.random.Generator | None = None):
         self.instructions = tuple(instructions)
-        self._by_text = {i.text: i for i in self.instructions}
         self._row = {i.text: k for k, i in enumerate(self.instructions)}
         super().__init__(dtype=str, seed=seed)
 
@@ -84,10 +83,10 @@ class InstructionSpace(Space[str]):
         return self.instructions[int(self.np_random.integers(len(self.instructions)))].text
 
     def contains(self, x: Any) -> bool:
-        return isinstance(x, str) and x in self._by_text
+        return isinstance(x, str) and x in self._row
 
     def lookup(self, text: str) -> Instruction:
-        return self._by_text[text]
+        return self.instructions[self._row[text]]
 
     def row(self, text: str) -> int:
         """The text's row in the table."""
