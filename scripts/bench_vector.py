@@ -1,7 +1,7 @@
 """Training-style throughput: env steps/s of one env and of gymnasium's sync and async vector envs.
 
-Every env takes seeded uniform random actions, as an RL learner explores early on, so episodes end often and the
-resets (the vector envs' autoresets) are part of the time (a random agent's episode lasts about 120 steps in FlexibleRoom).
+Every env takes seeded uniform random actions, as an RL learner explores early on, so episodes end often (a random
+agent's lasts about 120 steps in FlexibleRoom) and the resets, a vector env's autoresets, are part of the time.
 Only ``step`` is timed, after ``--warmup`` steps; a step of a vector env of N counts as N env steps.
 Usage: python scripts/bench_vector.py [--env UCEVT-FlexibleRoom-v0] [--steps 3000] [--num-envs 2]
 """
