@@ -15,9 +15,10 @@ from uc_evt_bench.task.instructions import InstructionRows, InstructionSpace, lo
 ENV_ID = "UCEVT-FlexibleRoom-v0"
 
 
-def test_async_workers_give_the_sync_envs_observations_through_instruction_switches_and_resets():
+@pytest.mark.parametrize("context", ["fork", "spawn"])  # spawn: workers that import everything afresh
+def test_async_workers_give_the_sync_envs_observations_through_instruction_switches_and_resets(context):
     sync = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="sync")
-    workers = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="async")
+    workers = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="async", vector_kwargs={"context": context})
     try:
         ours, theirs = workers.reset(seed=5)[0], sync.reset(seed=5)[0]
         instructions, ends = {ours["instruction"]}, 0
