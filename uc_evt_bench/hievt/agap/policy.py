@@ -12,6 +12,9 @@ from uc_evt_bench.hievt.agap.inputs import grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 
 POLICY_FORMAT = "agap-policy-v1"
+# v1 plus int8 entries (``weights_storage``): written only for int8 files, so a v1 reader refuses them by name.
+POLICY_FORMAT_INT8 = "agap-policy-v2"
+STORAGES = ("float32", "float16", "int8")
 
 
 class AGAPPolicy:
@@ -52,33 +55,37 @@ class AGAPPolicy:
             return action.astype(np.float32)
         return np.clip(action / self.cfg.action_scale, -1.0, 1.0).astype(np.float32)
 
-    def to_dict(self, storage_dtype: torch.dtype = torch.float32) -> dict:
-        """The policy file's contents; ``storage_dtype=torch.float16`` halves the file (see ``save``)."""
+    def to_dict(self, storage: str = "float32") -> dict:
+        """The policy file's contents, its weights stored as ``storage`` (one of ``STORAGES``; see ``save``)."""
         from dataclasses import asdict
 
-        def stored(state: dict) -> dict:
-            return {k: v.to(storage_dtype) if v.is_floating_point() else v for k, v in state.items()}
+        from uc_evt_bench.hievt.agap.storage import stored_state
 
-        out = {"format": POLICY_FORMAT, "config": asdict(self.cfg), "trunk": stored(self.trunk.state_dict()),
-               "actor": stored(self.actor.state_dict())}
+        out = {"format": POLICY_FORMAT_INT8 if storage == "int8" else POLICY_FORMAT, "config": asdict(self.cfg),
+               "trunk": stored_state(self.trunk.state_dict(), storage),
+               "actor": stored_state(self.actor.state_dict(), storage)}
         if self.training is not None:
             out["training"] = self.training
         return out
 
-    def save(self, path: str | Path, storage_dtype: torch.dtype = torch.float32) -> None:
-        """Write the policy file. With ``torch.float16`` the weights are rounded once and stored at half the size;
-        loading widens them back to float32, so the rounded policy acts the same on every load. It is a
-        slightly different policy from the float32 one: evaluate the file you ship."""
-        torch.save(self.to_dict(storage_dtype), path)
+    def save(self, path: str | Path, storage: str = "float32") -> None:
+        """Write the policy file. ``"float16"`` rounds the weights once and halves the file; ``"int8"`` rounds each
+        weight matrix to 255 levels per output row and quarters it (``uc_evt_bench.hievt.agap.storage``).
+        Loading widens them back to float32, so a rounded policy acts the same on every load. It is a different
+        policy from the float32 one, though: evaluate the file you ship."""
+        torch.save(self.to_dict(storage), path)
 
     @classmethod
     def from_dict(cls, d: dict) -> "AGAPPolicy":
-        if d.get("format") != POLICY_FORMAT:
-            raise ValueError(f"not an AGAP policy file (format {d.get('format')!r}, expected {POLICY_FORMAT!r})")
+        from uc_evt_bench.hievt.agap.storage import widened_state
+
+        if d.get("format") not in (POLICY_FORMAT, POLICY_FORMAT_INT8):
+            raise ValueError(f"not an AGAP policy file (format {d.get('format')!r}, expected {POLICY_FORMAT!r} "
+                             f"or {POLICY_FORMAT_INT8!r})")
         cfg = AGAPConfig(**d["config"])
         trunk, actor = RecurrentTrunk(cfg), TanhGaussianActor(cfg)
-        trunk.load_state_dict(d["trunk"])  # copies into the float32 parameters, widening float16 files
-        actor.load_state_dict(d["actor"])
+        trunk.load_state_dict(widened_state(d["trunk"]))  # copies into the float32 parameters
+        actor.load_state_dict(widened_state(d["actor"]))
         return cls(cfg, trunk.eval(), actor.eval(), training=d.get("training"))
 
 
