@@ -86,3 +86,18 @@ def test_a_file_of_another_format_is_refused_by_name(tmp_path):
     torch.save(d, tmp_path / "p.pt")
     with pytest.raises(ValueError, match="'agap-policy-v9', expected 'agap-policy-v1' or 'agap-policy-v2'"):
         load_policy(tmp_path / "p.pt")
+
+
+def test_compact_writes_the_smaller_file_and_measures_its_action_gap_on_seeded_episodes(tmp_path, capsys):
+    from uc_evt_bench.hievt.agap.compact import action_gap, main
+
+    policy = _policy()
+    policy.save(tmp_path / "full.pt")
+    main([str(tmp_path / "full.pt"), str(tmp_path / "small.pt"), "--storage", "int8", "--episodes", "0"])
+    assert "small.pt: 0.41 MB (from 1.58 MB)" in capsys.readouterr().out
+    assert not np.any(action_gap(policy, load_policy(tmp_path / "full.pt"), episodes=1))
+    gaps = action_gap(policy, load_policy(tmp_path / "small.pt"), episodes=1)
+    assert len(gaps) > 1 and 0 < gaps.max() < 0.05
+    with pytest.raises(SystemExit):
+        main([str(tmp_path / "full.pt"), str(tmp_path / "x.pt"), "--episodes", "-1"])
+    assert "--episodes must be 0 or more, got -1" in capsys.readouterr().err

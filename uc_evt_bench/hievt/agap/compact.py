@@ -2,7 +2,8 @@
 
 float16 (the default) halves the bytes (1.58 → 0.79 MB for the paper's network), int8 quarters them (0.40 MB);
 this matters because every shipped weights file stays in the repository's history. The rounded policy is a
-policy of its own: evaluate the file you ship.
+policy of its own: the command prints how far its actions are from the source's on the source's own seeded
+FlexibleRoom episodes, and the file you ship is the one to evaluate.
 """
 
 from __future__ import annotations
@@ -10,7 +11,36 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from uc_evt_bench.hievt.agap.policy import load_policy
+import numpy as np
+
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
+
+
+def action_gap(reference: AGAPPolicy, other: AGAPPolicy, episodes: int = 2, seed: int = 0,
+               env_id: str = "UCEVT-FlexibleRoom-v0") -> np.ndarray:
+    """|other's action − reference's| (largest of the two commands) on every step of ``episodes`` seeded
+    episodes driven by ``reference``, both handed the goal in force as a goal box."""
+    import gymnasium as gym
+
+    import uc_evt_bench  # noqa: F401  (registers the ids)
+    from uc_evt_bench.data.records import goal_box
+
+    env, gaps = gym.make(env_id), []
+    try:
+        for k in range(episodes):
+            obs, info = env.reset(seed=seed + k)
+            reference.reset()
+            other.reset()
+            done = False
+            while not done:
+                box = goal_box(info["goal_rho"], info["goal_theta"])
+                action = reference.act(obs["mask"], box)
+                gaps.append(np.abs(other.act(obs["mask"], box) - action).max())
+                obs, _, terminated, truncated, info = env.step(action)
+                done = terminated or truncated
+    finally:
+        env.close()
+    return np.array(gaps)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -19,9 +49,18 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("dst", type=Path, help="where to write the smaller policy file")
     ap.add_argument("--storage", choices=("float16", "int8"), default="float16",
                     help="float16 (default) or int8 with a scale per output row (uc_evt_bench.hievt.agap.storage)")
+    ap.add_argument("--episodes", type=int, default=2,
+                    help="seeded FlexibleRoom episodes (seeds 0, 1, ...) to measure the action gap on; 0: none")
     args = ap.parse_args(argv)
-    load_policy(args.src).save(args.dst, args.storage)
+    if args.episodes < 0:
+        ap.error(f"--episodes must be 0 or more, got {args.episodes}")
+    source = load_policy(args.src)
+    source.save(args.dst, args.storage)
     print(f"{args.dst}: {args.dst.stat().st_size / 1e6:.2f} MB (from {args.src.stat().st_size / 1e6:.2f} MB)")
+    if args.episodes:
+        gaps = action_gap(source, load_policy(args.dst), args.episodes)
+        print(f"action gap to the source over {len(gaps)} steps of {args.episodes} episodes: "
+              f"median {np.median(gaps):.2g}, max {gaps.max():.2g}")
 
 
 if __name__ == "__main__":
