@@ -96,3 +96,20 @@ def test_the_cli_compares_the_boards_table3_entries(capsys):
     assert shown == out  # docs/leaderboard.md prints what the command prints
     assert main(["compare", str(board / "hievt" / "switches.json.gz")]) == 1
     assert "compare needs two or more" in capsys.readouterr().err
+
+
+def test_two_runs_of_one_agent_compare_under_labels(tmp_path, capsys):
+    before = results(tmp_path / "before.json", "a", [True, True, False])
+    after = results(tmp_path / "after.json", "a", [False, True, True])
+    with pytest.raises(CompareError, match=r"label two runs apart: LABEL=PATH"):
+        compare_files([before, after])
+    (c,) = compare_files([f"old={before}", f"new={after}"])
+    assert (c.base, c.other, c.rows[0].won, c.rows[0].lost) == ("old", "new", 1, 1)
+    (c,) = compare_files([f"old={before}", f"new={after}"], base="new")
+    assert (c.base, c.other, c.rows[0].won, c.rows[0].lost) == ("new", "old", 1, 1)
+    # a file whose own name holds "=" is read as the file it is
+    odd = results(tmp_path / "x=1.json", "b", [True, True, True])
+    (c,) = compare_files([before, str(odd)])
+    assert (c.other, c.rows[0].won) == ("b", 1)
+    assert main(["compare", f"old={before}", f"new={after}"]) == 0
+    assert capsys.readouterr().out.startswith("new against old\n")

@@ -5,7 +5,8 @@
   (``leaderboard/``); prints what is wrong and where; exit 1 if any is rejected.
 - ``build [DIR]``: writes DIR/README.md, leaderboard.csv and the plots (DIR: ``leaderboard``).
 - ``compare FILE...``: agents' results files against the first one's agent, paired episode by episode
-  (episodes won and lost, the sign test, the return difference); exit 1 if they cannot be compared.
+  (episodes won and lost, the sign test, the return difference); ``LABEL=FILE`` names a file's side, so two
+  runs of one agent compare; exit 1 if they cannot be compared.
 - ``record ...``: the video and trace recorder, ``python -m uc_evt_bench.video``.
 """
 
@@ -29,8 +30,10 @@ def parser() -> argparse.ArgumentParser:
     b = sub.add_parser("build", help="write README.md, leaderboard.csv and the plots")
     b.add_argument("folder", nargs="?", type=Path, default=Path("leaderboard"))
     c = sub.add_parser("compare", help="agents against a base on the same episodes: won, lost, sign test")
-    c.add_argument("files", nargs="+", type=Path, help="results files; those of one agent are pooled")
-    c.add_argument("--base", default=None, help="the agent spec to compare against (default: the first file's)")
+    c.add_argument("files", nargs="+", help="results files; those of one agent are pooled; LABEL=FILE pools a "
+                   "file under LABEL instead (two runs of one agent)")
+    c.add_argument("--base", default=None, help="the agent spec (or label) to compare against (default: the first "
+                   "file's)")
     sub.add_parser("record", help="videos and traces of chosen episodes (python -m uc_evt_bench.video --help)",
                    add_help=False)
     return p

@@ -12,7 +12,8 @@ figure within its noise says nothing. The paired mean of the return difference (
 bootstrap interval over the paired episodes (``metrics.bootstrap_ci``).
 
 Files are pooled by the agent they record (``agent.spec``): several files of one agent (the board's seeds and
-held-out ones, say) count as one larger set. Episodes are paired by env, condition, seed, horizon and env
+held-out ones, say) count as one larger set. A file given as ``LABEL=PATH`` is pooled under LABEL instead, so
+two runs of one agent (before and after a change of its weights, say) can be set against each other. Episodes are paired by env, condition, seed, horizon and env
 arguments; those that only one side played are counted and left out.
 """
 
@@ -64,14 +65,24 @@ def sign_test_p(won: int, lost: int) -> float:
     return min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n)
 
 
+def labelled(arg: str | Path) -> tuple[Path, str | None]:
+    """``LABEL=PATH`` → (PATH, LABEL); a plain path (or one that exists as written) → (path, None)."""
+    text = str(arg)
+    label, sep, path = text.partition("=")
+    if sep and label and path and "/" not in label and not Path(text).exists():
+        return Path(path), label
+    return Path(text), None
+
+
 def pooled_episodes(paths: Iterable[str | Path]) -> dict[str, dict[tuple, dict]]:
-    """agent spec → episode key → record, over all the files. A file holds one agent; an episode that two
-    files of one agent both hold must agree (one seed, one trajectory), else it is an error."""
+    """agent spec (or the file's label) → episode key → record, over all the files. A file holds one agent; an
+    episode that two files of one agent both hold must agree (one seed, one trajectory), else it is an error."""
     agents: dict[str, dict[tuple, dict]] = {}
-    for path in paths:
+    for arg in paths:
+        path, label = labelled(arg)
         try:
             doc = read_json(path)
-            spec, records = doc["agent"]["spec"], doc["episodes"]
+            spec, records = label or doc["agent"]["spec"], doc["episodes"]
         except (*READ_ERRORS, KeyError, TypeError) as e:
             raise CompareError(f"{path}: not a results file of python -m uc_evt_bench.run ({e})") from None
         mine = agents.setdefault(spec, {})
@@ -81,7 +92,7 @@ def pooled_episodes(paths: Iterable[str | Path]) -> dict[str, dict[tuple, dict]]
             if seen is not None and (seen["length"], seen["return"]) != (r["length"], r["return"]):
                 raise CompareError(f"{path}: {spec} played {key[:3]} twice with different outcomes "
                                    f"(length {seen['length']} and {r['length']}); files of one agent must come "
-                                   "from the same code and MKL branch to be pooled")
+                                   "from the same code and MKL branch to be pooled (label two runs apart: LABEL=PATH)")
             mine[key] = r
     return agents
 
