@@ -51,13 +51,23 @@ def test_importing_the_package_makes_compatible_the_default():
     assert actions_digest(MKL_ENABLE_INSTRUCTIONS="AVX2") == actions_digest(MKL_CBWR="COMPATIBLE")
 
 
-needs_avx512 = pytest.mark.skipif(
-    "avx512f" not in open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else True,
-    reason="needs an AVX-512 CPU to compare with AVX2")
+CPUINFO = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
+# MKL dispatches its AVX-512 kernels on Intel CPUs only: on an AMD EPYC with AVX-512 (session 20) its AUTO
+# branch rounds exactly as when held to AVX2, so there is nothing to compare there
+needs_intel_avx512 = pytest.mark.skipif("avx512f" not in CPUINFO or "GenuineIntel" not in CPUINFO,
+                                        reason="needs an Intel AVX-512 CPU, where MKL's AUTO runs AVX-512 kernels")
 
 
-@needs_avx512
+@needs_intel_avx512
 def test_without_it_an_avx2_cpu_rounds_the_policy_differently():
     # why the mode exists: MKL's AVX-512 and AVX2 kernels give other last bits, which part trajectories
     # (AUTO is MKL's own choice by CPU, which a user's setting keeps: the package's default does not override it)
     assert actions_digest(MKL_CBWR="AUTO") != actions_digest(MKL_CBWR="AUTO", MKL_ENABLE_INSTRUCTIONS="AVX2")
+
+
+def test_onednn_held_to_avx2_leaves_the_actions_as_they_are():
+    # the convolutions run in oneDNN, which picks its kernels by CPU apart from MKL: held to AVX2 (what an AVX2
+    # CPU runs) the shipped policy acts bit for bit as with oneDNN's own choice; held to SSE4.1 it does not,
+    # which is why the claim is "any x86 CPU with AVX2" (docs/leaderboard.md)
+    assert actions_digest(ONEDNN_MAX_CPU_ISA="AVX2") == actions_digest()
+    assert actions_digest(ONEDNN_MAX_CPU_ISA="SSE41") != actions_digest()
