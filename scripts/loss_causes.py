@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.agents.protocol import act_function
 from uc_evt_bench.runner.episode import make_env
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
@@ -70,7 +70,7 @@ def faces_hidden_target(cause: str | None, end_theta_deg: float, straight_way: b
 def replay(agent, job) -> dict:
     """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step."""
     env = make_env(job)
-    privileged = is_privileged(agent)
+    act = act_function(agent)
     agent.reset(seed=job.seed)
     obs, info = env.reset(seed=job.seed)
     tracker = env.unwrapped.world.tracker
@@ -78,7 +78,7 @@ def replay(agent, job) -> dict:
     while not done:
         rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
         positions.append((tracker.x, tracker.y))
-        action = agent.act(obs, info) if privileged else agent.act(obs)
+        action = act(obs, info)
         obs, _r, terminated, truncated, info = env.step(action)
         done = terminated or truncated
     rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))

@@ -19,7 +19,7 @@ import argparse
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.agents.protocol import act_function
 from uc_evt_bench.oracle import StatePIDOracle
 from uc_evt_bench.runner.episode import make_env
 from uc_evt_bench.runner.loading import build, resolve
@@ -34,13 +34,13 @@ def replay(agent, job) -> tuple[list, list]:
     """One episode: (bearing error, agent turn, PID turn, agent forward, PID forward) on visible steps, and
     (steps gone, agent turn towards the target, PID turn towards it) on steps with the target out of the side."""
     env, teacher = make_env(job), StatePIDOracle()
-    privileged = is_privileged(agent)
+    act = act_function(agent)
     agent.reset(seed=job.seed)
     teacher.reset()
     obs, info = env.reset(seed=job.seed)
     seen, gone, done, steps_gone = [], [], False, 0
     while not done:
-        action = agent.act(obs, info) if privileged else agent.act(obs)
+        action = act(obs, info)
         pid = teacher.act(obs, info)
         steps_gone = 0 if info["target_visible"] else steps_gone + 1
         if info["target_visible"]:

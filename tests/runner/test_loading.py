@@ -57,3 +57,20 @@ def test_installed_distribution_registers_by_entry_point(tmp_path, monkeypatch):
 def test_bad_specs_name_the_agent(spec, message):
     with pytest.raises(AgentLoadError, match=message):
         build(resolve(spec))
+
+
+def test_act_function_hands_info_to_a_privileged_agent_only():
+    from uc_evt_bench.agents.protocol import act_function
+
+    class Plain:
+        def act(self, observation):
+            return ("plain", observation)
+
+    class Reader:
+        privileged = True
+
+        def act(self, observation, info):
+            return ("reader", observation, info)
+
+    assert act_function(Plain())("obs", {"rho": 300.0}) == ("plain", "obs")
+    assert act_function(Reader())("obs", {"rho": 300.0}) == ("reader", "obs", {"rho": 300.0})

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -34,6 +34,13 @@ class Predictor(Protocol):
 def is_privileged(agent: Any) -> bool:
     """Whether the agent asked for ``info`` (ground truth); such agents are never ranked."""
     return bool(getattr(agent, "privileged", False))
+
+
+def act_function(agent: Any) -> Callable[[Any, dict], Any]:
+    """The agent's ``act`` as ``(observation, info) -> action``: ``info`` reaches a privileged agent only."""
+    if is_privileged(agent):
+        return agent.act
+    return lambda observation, info: agent.act(observation)
 
 
 def observes_rgb(agent: Any) -> bool:

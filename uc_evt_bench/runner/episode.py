@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.agents.protocol import act_function
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.mkl_branch import check_branch
@@ -79,7 +79,7 @@ def _checked(action: Any, agent_name: str) -> np.ndarray:
 def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, clock: Clock = Clock()) -> dict:
     """Play one episode of ``job`` and return its record (see docs/runner.md for the keys)."""
     where = f"{job.condition.env_id} [{job.condition.label}] seed {job.seed}"
-    privileged = is_privileged(agent)
+    act = act_function(agent)
     started = time.perf_counter()
     try:
         agent.reset(seed=job.seed)
@@ -94,7 +94,7 @@ def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, cloc
     while not done:
         t0 = time.perf_counter()
         try:
-            raw = agent.act(obs, info) if privileged else agent.act(obs)
+            raw = act(obs, info)
         except Exception as e:
             raise AgentError(f"agent {agent_name!r} raised {type(e).__name__}: {e} in act() at step {length} of "
                              f"{where}\n{traceback.format_exc()}") from None
