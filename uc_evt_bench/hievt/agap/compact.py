@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
+from uc_evt_bench.hievt.agap.storage import STORAGES
 
 
 def action_gap(reference: AGAPPolicy, other: AGAPPolicy, episodes: int = 2, seed: int = 0,
@@ -47,7 +48,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0].split(": ", 1)[1])
     ap.add_argument("src", type=Path, help="a policy file or training checkpoint")
     ap.add_argument("dst", type=Path, help="where to write the smaller policy file")
-    ap.add_argument("--storage", choices=("float16", "int8"), default="float16",
+    ap.add_argument("--storage", choices=[s for s in STORAGES if s != "float32"], default="float16",
                     help="float16 (default) or int8 with a scale per output row (uc_evt_bench.hievt.agap.storage)")
     ap.add_argument("--episodes", type=int, default=2,
                     help="seeded FlexibleRoom episodes (seeds 0, 1, ...) to measure the action gap on; 0: none")

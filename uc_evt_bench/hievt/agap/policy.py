@@ -10,11 +10,12 @@ import torch
 from uc_evt_bench.hievt.agap.config import AGAPConfig
 from uc_evt_bench.hievt.agap.inputs import grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
+from uc_evt_bench.hievt.agap.storage import stored_state, widened_state
 
 POLICY_FORMAT = "agap-policy-v1"
-# v1 plus int8 entries (``weights_storage``): written only for int8 files, so a v1 reader refuses them by name.
+# v1 plus int8 entries (``uc_evt_bench.hievt.agap.storage``): written for int8 files only, so that a reader of v1
+# alone refuses them by name
 POLICY_FORMAT_INT8 = "agap-policy-v2"
-STORAGES = ("float32", "float16", "int8")
 
 
 class AGAPPolicy:
@@ -56,10 +57,9 @@ class AGAPPolicy:
         return np.clip(action / self.cfg.action_scale, -1.0, 1.0).astype(np.float32)
 
     def to_dict(self, storage: str = "float32") -> dict:
-        """The policy file's contents, its weights stored as ``storage`` (one of ``STORAGES``; see ``save``)."""
+        """The policy file's contents, its weights stored as ``storage`` (one of ``storage.STORAGES``; see
+        ``save``)."""
         from dataclasses import asdict
-
-        from uc_evt_bench.hievt.agap.storage import stored_state
 
         out = {"format": POLICY_FORMAT_INT8 if storage == "int8" else POLICY_FORMAT, "config": asdict(self.cfg),
                "trunk": stored_state(self.trunk.state_dict(), storage),
@@ -77,8 +77,6 @@ class AGAPPolicy:
 
     @classmethod
     def from_dict(cls, d: dict) -> "AGAPPolicy":
-        from uc_evt_bench.hievt.agap.storage import widened_state
-
         if d.get("format") not in (POLICY_FORMAT, POLICY_FORMAT_INT8):
             raise ValueError(f"not an AGAP policy file (format {d.get('format')!r}, expected {POLICY_FORMAT!r} "
                              f"or {POLICY_FORMAT_INT8!r})")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import torch
 
+STORAGES = ("float32", "float16", "int8")
 SCALE_SUFFIX = ".int8_scale"
 INT8_LEVELS = 127
 
@@ -30,7 +31,7 @@ def stored_state(state: dict[str, torch.Tensor], storage: str) -> dict[str, torc
         dtype = getattr(torch, storage)
         return {k: v.to(dtype) if v.is_floating_point() else v for k, v in state.items()}
     if storage != "int8":
-        raise ValueError(f"storage must be one of 'float32', 'float16', 'int8', got {storage!r}")
+        raise ValueError(f"storage must be one of {', '.join(map(repr, STORAGES))}, got {storage!r}")
     out = {}
     for name, value in state.items():
         if value.is_floating_point() and value.ndim >= 2:
