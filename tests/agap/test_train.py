@@ -11,7 +11,8 @@ from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
 from uc_evt_bench.hievt.agap.replay import OfflineData
-from uc_evt_bench.hievt.agap.train import parse_args, train
+from uc_evt_bench.hievt.agap.train import parse_args, this_machine, train
+from uc_evt_bench.runner.results import cpu_kind
 
 SMALL = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3)
 
@@ -47,8 +48,10 @@ def test_a_tiny_run_logs_evaluates_plots_and_checkpoints(tmp_path, data):
     run = train(cfg, data=data, progress=False)
     assert sorted(p.name for p in run.glob("policy_*.pt")) == ["policy_4.pt"]  # every 4th update, kept
     assert load_policy(run / "policy_4.pt").cfg == cfg.agap
-    # each policy file says how it was made: its update and the run's settings
-    assert load_policy(run / "policy_4.pt").training == {"update": 4, "config": cfg.to_dict()}
+    # each policy file says how it was made: its update, the run's settings and the machine it trained on
+    assert load_policy(run / "policy_4.pt").training == {"update": 4, "config": cfg.to_dict(),
+                                                          "machines": [this_machine()]}
+    assert this_machine()["cpu"] == cpu_kind() and this_machine()["torch"] == str(torch.__version__)
     assert load_policy(run / "policy.pt").training["update"] == 6
     assert load_policy(run / "policy.pt").training["config"]["cql"]["shift_px"] == cfg.cql.shift_px
     with open(run / "log.csv", newline="") as f:
@@ -75,8 +78,19 @@ def test_resume_continues_exactly_and_refuses_another_config(tmp_path, data):
             assert torch.equal(a[name][key], b[name][key]), (name, key)
     with open(resumed / "log.csv", newline="") as f:
         assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 4]
+    assert torch.load(resumed / "checkpoint.pt", weights_only=True)["machines"] == [this_machine()]  # one machine
     with pytest.raises(ValueError, match="cql"):
         train(_cfg(tmp_path, "resumed", updates=6, cql=CQLConfig(batch_size=8, seq_len=8)), data=data, progress=False)
+
+
+def test_a_run_resumed_on_another_cpu_lists_both_machines(tmp_path, data, monkeypatch):
+    import uc_evt_bench.hievt.agap.train as train_module
+
+    train(_cfg(tmp_path, "moved", updates=2), data=data, progress=False)
+    here = this_machine()
+    monkeypatch.setattr(train_module, "this_machine", lambda: {**here, "cpu": "Other CPU, avx2"})
+    run = train(_cfg(tmp_path, "moved", updates=4), data=data, progress=False)
+    assert load_policy(run / "policy.pt").training["machines"] == [here, {**here, "cpu": "Other CPU, avx2"}]
 
 
 def test_save_load_gives_identical_actions(tmp_path, data):

@@ -32,12 +32,20 @@ from uc_evt_bench.hievt.agap.evaluate import evaluate
 from uc_evt_bench.hievt.agap.plot import plot_curves
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 from uc_evt_bench.hievt.agap.replay import OfflineData
+from uc_evt_bench.runner.results import cpu_kind
 
 CHECKPOINT_FORMAT = "agap-checkpoint-v1"
 LOSS_KEYS = ("bellman", "cql", "aux_mse", "actor", "alpha", "q_data", "entropy")
 EVAL_KEYS = ("eval_AR", "eval_EL", "eval_SR", "eval_iou")
 COLUMNS = ("update", "wall_s", *LOSS_KEYS, *EVAL_KEYS)
 MUST_MATCH = ("dataset_id", "seed", "agap", "cql")  # what a resumed run may not change
+
+
+def this_machine() -> dict:
+    """What a run's numbers hang on beside its config: the same command rounds otherwise on another CPU kind
+    (oneDNN, where torch runs the convolutions, picks its kernels by CPU; docs/agap.md, "The shipped weights")."""
+    return {"cpu": cpu_kind(), "torch": str(torch.__version__), "mkl_cbwr": os.environ.get("MKL_CBWR"),
+            "onednn_max_cpu_isa": os.environ.get("ONEDNN_MAX_CPU_ISA")}
 
 
 def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
@@ -51,9 +59,11 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     run.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     algo, rng = CQLSAC(cfg.agap, cfg.cql, cfg.seed), np.random.default_rng(cfg.seed)
-    done, wall0 = 0, 0.0
+    done, wall0, machines = 0, 0.0, []
     if (run / "checkpoint.pt").exists():
-        done, wall0 = _resume(run / "checkpoint.pt", cfg, algo, rng)
+        done, wall0, machines = _resume(run / "checkpoint.pt", cfg, algo, rng)
+    if not machines or machines[-1] != this_machine():  # each machine the run trained on, in order
+        machines = [*machines, this_machine()]
     data = data if data is not None else load_data(cfg, progress)
     if data.grey.shape[-1] != cfg.agap.obs_size:
         raise ValueError(f"the dataset's masks are {data.grey.shape[-1]} px, the network expects {cfg.agap.obs_size}")
@@ -84,9 +94,10 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
         saving = u % cfg.checkpoint_every == 0 or u == cfg.updates
         snapshot = bool(cfg.snapshot_every) and u % cfg.snapshot_every == 0
         if saving or snapshot:
-            policy.training = {"update": u, "config": cfg.to_dict()}  # how the files written now were made
+            # how the files written now were made
+            policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}
         if saving:
-            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0)
+            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines)
         if snapshot:
             _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
         if cfg.plot and (evaluating or u == cfg.updates):
@@ -97,7 +108,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     return run
 
 
-def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator) -> tuple[int, float]:
+def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator) -> tuple[int, float, list]:
     ck = torch.load(path, map_location="cpu", weights_only=True)
     if ck.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(f"{path} is not an AGAP checkpoint")
@@ -109,13 +120,14 @@ def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator
     algo.load_state_dict(ck["algo"])
     rng.bit_generator.state = ck["rng"]
     torch.set_rng_state(ck["torch_rng"])
-    return int(ck["update"]), float(ck["wall_s"])
+    return int(ck["update"]), float(ck["wall_s"]), list(ck.get("machines", []))  # none before session 20
 
 
-def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, update: int, wall_s: float) -> None:
+def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, update: int, wall_s: float,
+          machines: list) -> None:
     weights = policy.to_dict()
     ck = {"format": CHECKPOINT_FORMAT, "config": cfg.to_dict(), "update": update, "wall_s": wall_s,
-          "algo": algo.state_dict(), "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+          "machines": machines, "algo": algo.state_dict(), "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
           "policy": weights}
     for name, obj in (("checkpoint.pt", ck), ("policy.pt", weights)):
         _write_atomically(run, name, obj)
