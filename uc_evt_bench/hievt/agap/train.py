@@ -62,8 +62,9 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     done, wall0, machines = 0, 0.0, []
     if (run / "checkpoint.pt").exists():
         done, wall0, machines = _resume(run / "checkpoint.pt", cfg, algo, rng)
-    if not machines or machines[-1] != this_machine():  # each machine the run trained on, in order
-        machines = [*machines, this_machine()]
+    here = this_machine()
+    if not machines or machines[-1] != here:  # each machine the run trained on, in order
+        machines = [*machines, here]
     data = data if data is not None else load_data(cfg, progress)
     if data.grey.shape[-1] != cfg.agap.obs_size:
         raise ValueError(f"the dataset's masks are {data.grey.shape[-1]} px, the network expects {cfg.agap.obs_size}")
@@ -127,8 +128,8 @@ def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, up
           machines: list) -> None:
     weights = policy.to_dict()
     ck = {"format": CHECKPOINT_FORMAT, "config": cfg.to_dict(), "update": update, "wall_s": wall_s,
-          "machines": machines, "algo": algo.state_dict(), "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
-          "policy": weights}
+          "machines": machines, "algo": algo.state_dict(), "rng": rng.bit_generator.state,
+          "torch_rng": torch.get_rng_state(), "policy": weights}
     for name, obj in (("checkpoint.pt", ck), ("policy.pt", weights)):
         _write_atomically(run, name, obj)
 
