@@ -13,8 +13,9 @@ bootstrap interval over the paired episodes (``metrics.bootstrap_ci``).
 
 Files are pooled by the agent they record (``agent.spec``): several files of one agent (the board's seeds and
 held-out ones, say) count as one larger set. A file given as ``LABEL=PATH`` is pooled under LABEL instead, so
-two runs of one agent (before and after a change of its weights, say) can be set against each other. Episodes are paired by env, condition, seed, horizon and env
-arguments; those that only one side played are counted and left out.
+two runs of one agent (before and after a change of its weights, say) can be set against each other. Episodes
+are paired by env, condition, seed, horizon and env arguments; those that only one side played are counted and
+left out.
 """
 
 from __future__ import annotations
