@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from uc_evt_bench.geometry import polar_to_bbox
-from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS, PAPER_SIZE_WEIGHTS, HIEVTAgent, HIEVTPaperSizeAgent
+from uc_evt_bench.hievt.agent import (ACTION_SCALE_WEIGHTS, DEFAULT_WEIGHTS, PAPER_SIZE_WEIGHTS, HIEVTActionScaleAgent,
+                                      HIEVTAgent, HIEVTPaperSizeAgent)
 from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.runner.loading import resolve
 
@@ -63,3 +64,16 @@ def test_hievt_1m75_is_the_paper_sized_run(aligner):
     assert made["update"] == 4000 and made["config"]["cql"]["batch_size"] == 128
     assert made["config"]["dataset_id"] == "ucevt/flexibleroom/noisy-pid-speeds-1m75-v0"
     assert HIEVTPaperSizeAgent(aligner=aligner).policy.cfg == load_policy(DEFAULT_WEIGHTS).cfg  # the same network
+
+
+def test_hievt_action_scale_is_the_scaled_run_at_its_chosen_update(aligner):
+    from uc_evt_bench.hievt.agap.policy import load_policy
+
+    assert resolve("hievt-action-scale").target == "uc_evt_bench.hievt.agent:HIEVTActionScaleAgent"
+    made = load_policy(ACTION_SCALE_WEIGHTS).training
+    assert made["update"] == 7000 and made["config"]["agap"]["action_scale"] == 0.9
+    assert made["config"]["cql"]["shift_px"] == 4 and made["machines"][0]["cpu"].startswith("AMD EPYC")
+    agent = HIEVTActionScaleAgent(aligner=aligner)
+    assert agent.policy.cfg.action_scale == 0.9
+    # a full-rate turn: the actor's tanh stays below 1, so divided by 0.9 and clipped it reaches the env's ±1
+    assert agent.policy._env_command(np.array([0.95, -0.93], np.float32)).tolist() == pytest.approx([1.0, -1.0])

@@ -26,6 +26,7 @@ from uc_evt_bench.world.camera import target_box
 
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"
 PAPER_SIZE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_1m75.pt"
+ACTION_SCALE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_action_scale.pt"
 
 
 class HIEVTAgent:
@@ -108,4 +109,15 @@ class HIEVTPaperSizeAgent(HIEVTAgent):
 
     def __init__(self, **kwargs):
         kwargs.setdefault("weights", PAPER_SIZE_WEIGHTS)
+        super().__init__(**kwargs)
+
+
+class HIEVTActionScaleAgent(HIEVTAgent):
+    """``hievt-action-scale``: ``hievt`` over AGAP trained with ``--action-scale 0.9`` (not in the paper: the
+    actor learns the teacher's commands times 0.9, so its tanh can reach the teacher's full-rate turns, and acts
+    divided by 0.9), the shipped recipe otherwise; update 7 000, chosen by session 10's snapshot rule
+    (docs/agap.md, "At 2.0 m/s")."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("weights", ACTION_SCALE_WEIGHTS)
         super().__init__(**kwargs)
