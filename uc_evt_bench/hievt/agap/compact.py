@@ -20,25 +20,27 @@ from uc_evt_bench.hievt.agap.storage import STORAGES
 def action_gap(reference: AGAPPolicy, other: AGAPPolicy, episodes: int = 2, seed: int = 0,
                env_id: str = "UCEVT-FlexibleRoom-v0") -> np.ndarray:
     """|other's action − reference's| (largest of the two commands) on every step of ``episodes`` seeded
-    episodes driven by ``reference``, both handed the goal in force as a goal box."""
+    episodes driven by ``reference``, both handed the goal in force as a goal box (``evaluate.run_episode``)."""
     import gymnasium as gym
 
     import uc_evt_bench  # noqa: F401  (registers the ids)
-    from uc_evt_bench.data.records import goal_box
+    from uc_evt_bench.hievt.agap.evaluate import run_episode
 
-    env, gaps = gym.make(env_id), []
+    gaps = []
+
+    def reset() -> None:
+        reference.reset()
+        other.reset()
+
+    def act(mask: np.ndarray, box) -> np.ndarray:
+        action = reference.act(mask, box)
+        gaps.append(np.abs(other.act(mask, box) - action).max())
+        return action
+
+    env = gym.make(env_id)
     try:
         for k in range(episodes):
-            obs, info = env.reset(seed=seed + k)
-            reference.reset()
-            other.reset()
-            done = False
-            while not done:
-                box = goal_box(info["goal_rho"], info["goal_theta"])
-                action = reference.act(obs["mask"], box)
-                gaps.append(np.abs(other.act(obs["mask"], box) - action).max())
-                obs, _, terminated, truncated, info = env.step(action)
-                done = terminated or truncated
+            run_episode(env, seed + k, reset, act)
     finally:
         env.close()
     return np.array(gaps)
