@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from uc_evt_bench.geometry import polar_to_bbox
-from uc_evt_bench.hievt.agent import (ACTION_SCALE_WEIGHTS, DEFAULT_WEIGHTS, PAPER_SIZE_WEIGHTS, HIEVTActionScaleAgent,
-                                      HIEVTAgent, HIEVTPaperSizeAgent)
+from uc_evt_bench.hievt.agent import (DEFAULT_WEIGHTS, NO_ACTION_SCALE_WEIGHTS, PAPER_SIZE_WEIGHTS, HIEVTAgent,
+                                      HIEVTExitSearchAgent, HIEVTNoActionScaleAgent, HIEVTPaperSizeAgent,
+                                      HIEVTProgressSearchAgent)
 from uc_evt_bench.world.camera import target_box
 from uc_evt_bench.runner.loading import resolve
 
@@ -63,17 +64,33 @@ def test_hievt_1m75_is_the_paper_sized_run(aligner):
     made = load_policy(PAPER_SIZE_WEIGHTS).training  # the file says how it was trained
     assert made["update"] == 4000 and made["config"]["cql"]["batch_size"] == 128
     assert made["config"]["dataset_id"] == "ucevt/flexibleroom/noisy-pid-speeds-1m75-v0"
-    assert HIEVTPaperSizeAgent(aligner=aligner).policy.cfg == load_policy(DEFAULT_WEIGHTS).cfg  # the same network
+    # the same network as the unscaled recipe it shares all but the data size and batch with
+    assert HIEVTPaperSizeAgent(aligner=aligner).policy.cfg == load_policy(NO_ACTION_SCALE_WEIGHTS).cfg
 
 
-def test_hievt_action_scale_is_the_scaled_run_at_its_chosen_update(aligner):
+def test_hievt_is_the_scaled_run_at_its_chosen_update(aligner):
     from uc_evt_bench.hievt.agap.policy import load_policy
 
-    assert resolve("hievt-action-scale").target == "uc_evt_bench.hievt.agent:HIEVTActionScaleAgent"
-    made = load_policy(ACTION_SCALE_WEIGHTS).training
+    made = load_policy(DEFAULT_WEIGHTS).training
     assert made["update"] == 7000 and made["config"]["agap"]["action_scale"] == 0.9
     assert made["config"]["cql"]["shift_px"] == 4 and made["machines"][0]["cpu"].startswith("AMD EPYC")
-    agent = HIEVTActionScaleAgent(aligner=aligner)
+    agent = HIEVTAgent(aligner=aligner)
     assert agent.policy.cfg.action_scale == 0.9
     # a full-rate turn: the actor's tanh stays below 1, so divided by 0.9 and clipped it reaches the env's ±1
     assert agent.policy._env_command(np.array([0.95, -0.93], np.float32)).tolist() == pytest.approx([1.0, -1.0])
+
+
+def test_hievt_no_action_scale_and_the_search_agents_keep_the_unscaled_policy(aligner):
+    from uc_evt_bench.hievt.agap.policy import load_policy
+
+    assert resolve("hievt-no-action-scale").target == "uc_evt_bench.hievt.agent:HIEVTNoActionScaleAgent"
+    assert load_policy(NO_ACTION_SCALE_WEIGHTS).cfg.action_scale == 1.0
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[20:44, 36:44] = 255  # a white target a little right of the centre
+    actions = {}
+    for agent in (HIEVTNoActionScaleAgent, HIEVTExitSearchAgent, HIEVTProgressSearchAgent, HIEVTAgent):
+        made = agent(aligner=aligner)
+        actions[agent.__name__] = tuple(made.act({"mask": mask, "instruction": "Keep the person close."}))
+        assert made.policy.cfg.action_scale == (0.9 if agent is HIEVTAgent else 1.0), agent.__name__
+    # the target in view: the reflexes leave AGAP's action, so the three unscaled agents act alike and hievt not
+    assert len(set(actions.values())) == 2, actions

@@ -24,9 +24,12 @@ from uc_evt_bench.hievt.goal import neutral_box
 from uc_evt_bench.hievt.search import SearchReflexes
 from uc_evt_bench.world.camera import target_box
 
+# Since session 21 hievt's policy is the --action-scale 0.9 run (docs/agap.md, "The shipped weights"). The
+# search reflexes stay over the unscaled file they were tuned on: over the scaled one they lost held-out unseen
+# episodes (13 and 8 of 180 net), so the search agents keep it.
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"
+NO_ACTION_SCALE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_no_action_scale.pt"
 PAPER_SIZE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_1m75.pt"
-ACTION_SCALE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_action_scale.pt"
 
 
 class HIEVTAgent:
@@ -85,15 +88,25 @@ class HIEVTAgent:
             self.service = None
 
 
-class HIEVTExitSearchAgent(HIEVTAgent):
-    """``hievt-search``: ``hievt`` plus the search reflexes (``uc_evt_bench.hievt.search``), not in the paper."""
+class HIEVTNoActionScaleAgent(HIEVTAgent):
+    """``hievt-no-action-scale``: ``hievt`` over AGAP trained without ``--action-scale`` (update 4 000 of the
+    session-9 run; ``hievt``'s policy until session 21), the recipe the Table 3 ablations share."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("weights", NO_ACTION_SCALE_WEIGHTS)
+        super().__init__(**kwargs)
+
+
+class HIEVTExitSearchAgent(HIEVTNoActionScaleAgent):
+    """``hievt-search``: ``hievt-no-action-scale`` plus the search reflexes (``uc_evt_bench.hievt.search``), not
+    in the paper."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes())
         super().__init__(**kwargs)
 
 
-class HIEVTProgressSearchAgent(HIEVTAgent):
+class HIEVTProgressSearchAgent(HIEVTNoActionScaleAgent):
     """``hievt-search-progress``: ``hievt-search`` whose wall slide also starts on the progress test
     (``uc_evt_bench.hievt.search.ProgressTest``; measured in docs/agap.md, session 13; on the leaderboard since
     session 14)."""
@@ -105,19 +118,9 @@ class HIEVTProgressSearchAgent(HIEVTAgent):
 
 class HIEVTPaperSizeAgent(HIEVTAgent):
     """``hievt-1m75``: ``hievt`` over AGAP trained at the paper's data size and batch, 1.75 M teacher steps
-    (``noisy-pid-speeds-1m75-v0``) at batch 128, the shipped recipe otherwise (docs/agap.md, "Size")."""
+    (``noisy-pid-speeds-1m75-v0``) at batch 128, ``hievt-no-action-scale``'s recipe otherwise (docs/agap.md,
+    "Size")."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("weights", PAPER_SIZE_WEIGHTS)
-        super().__init__(**kwargs)
-
-
-class HIEVTActionScaleAgent(HIEVTAgent):
-    """``hievt-action-scale``: ``hievt`` over AGAP trained with ``--action-scale 0.9`` (not in the paper: the
-    actor learns the teacher's commands times 0.9, so its tanh can reach the teacher's full-rate turns, and acts
-    divided by 0.9), the shipped recipe otherwise; update 7 000, chosen by session 10's snapshot rule
-    (docs/agap.md, "At 2.0 m/s")."""
-
-    def __init__(self, **kwargs):
-        kwargs.setdefault("weights", ACTION_SCALE_WEIGHTS)
         super().__init__(**kwargs)
