@@ -9,7 +9,7 @@ import platform
 
 import pytest
 
-from fresh_python import last_line
+from fresh_python import last_line, run
 
 torch = pytest.importorskip("torch")
 pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64") or not torch.backends.mkl.is_available(),
@@ -71,3 +71,40 @@ def test_onednn_held_to_avx2_leaves_the_actions_as_they_are():
     # which is why the claim is "any x86 CPU with AVX2" (docs/leaderboard.md)
     assert actions_digest(ONEDNN_MAX_CPU_ISA="AVX2") == actions_digest()
     assert actions_digest(ONEDNN_MAX_CPU_ISA="SSE41") != actions_digest()
+
+
+# One step of a seeded fresh network per goal input, with oneDNN naming each primitive it runs.
+CONVOLUTIONS = """
+import sys, numpy as np, torch
+from uc_evt_bench.hievt.agap.config import AGAPConfig
+from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy
+cfg = AGAPConfig(goal_input=sys.argv[1])
+torch.manual_seed(0)
+AGAPPolicy(cfg, RecurrentTrunk(cfg).eval(), TanhGaussianActor(cfg).eval()).act(np.zeros((64, 64, 3), np.uint8),
+                                                                              (0.5, 0.5, 0.1, 0.3))
+"""
+
+
+def convolution_kernels(goal_input: str) -> list[tuple[str, str, str]]:
+    """(implementation, source layout, destination layout) of each convolution oneDNN ran, in order."""
+    done = run(["-c", CONVOLUTIONS, goal_input], OMP_NUM_THREADS="1", ONEDNN_VERBOSE="1")
+    assert done.returncode == 0, done.stderr[-2000:]
+    kernels = []
+    for line in done.stdout.splitlines():  # onednn_verbose,...,exec,cpu,convolution,IMPL,PROP,src:... wei:... dst:...
+        fields = line.split(",")
+        if "exec" in fields and "convolution" in fields:
+            at = fields.index("convolution")
+            layouts = dict(d.split(":", 1) for d in fields[at + 3].split())
+            kernels.append((fields[at + 1], layouts["src"], layouts["dst"]))
+    return kernels
+
+
+@pytest.mark.parametrize("one_plane", ["vector", "none"])
+def test_a_one_plane_input_takes_the_image_goals_convolution_kernels(one_plane):
+    # session 21: laid out NCHW, a one-plane input (the vector-goal ablation, the ensembled-RL members) ran
+    # oneDNN's blocked direct convolution, whose 8- or 16-channel blocks follow the CPU's vector width, and its
+    # AVX-512 records did not replay on an AVX2 CPU; the image goal's NHWC kernels did, all 1 700 episodes
+    image = convolution_kernels("image")
+    assert len(image) == 2 and all("acdb" in src and "acdb" in dst for _, src, dst in image), image  # NHWC
+    assert convolution_kernels(one_plane) == image

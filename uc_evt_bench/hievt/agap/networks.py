@@ -46,6 +46,18 @@ class GoalStateAligner(nn.Module):
         return self.cnn[6](self.cnn[5](torch.cat([features, goal.to(features.dtype)], dim=-1)))
 
 
+def channels_last(frames: torch.Tensor) -> torch.Tensor:
+    """(N, P, S, S) frames laid out channels-last, by their strides, for any number of planes P.
+
+    For P = 1 ``frames.contiguous(memory_format=torch.channels_last)`` leaves the strides as they are (a
+    one-plane stride is free), torch reads the tensor as NCHW, and oneDNN then runs a blocked direct convolution
+    whose blocks are 8 channels wide on AVX2 and 16 on AVX-512: its sums round by CPU (session 21). Laid out
+    NHWC, a one-plane input takes the same convolution kernels as the two-plane image-goal input, whose actions
+    are bit-identical on AVX2 and AVX-512 CPUs. For P > 1 the layout is ``.contiguous(memory_format=torch.channels_last)``'s.
+    """
+    return torch.empty_like(frames, memory_format=torch.channels_last).copy_(frames)  # strides set even for P = 1
+
+
 class RecurrentTrunk(nn.Module):
     """The aligner over every frame of a sequence at once, then the LSTM over time."""
 
@@ -58,7 +70,7 @@ class RecurrentTrunk(nn.Module):
                 goal: torch.Tensor | None = None):
         """(B, T, P, S, S) [, goal (B, T, 4)] → aligned features z (B, T, F), LSTM outputs h (B, T, H), final state."""
         b, t = x.shape[:2]
-        frames = x.flatten(0, 1).contiguous(memory_format=torch.channels_last)  # ~2× faster conv backward on CPU
+        frames = channels_last(x.flatten(0, 1))  # ~2× faster conv backward on CPU
         z = self.aligner(frames, None if goal is None else goal.flatten(0, 1)).view(b, t, -1)
         h, state = self.lstm(z, state)
         return z, h, state

@@ -9,7 +9,7 @@ import torch
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
 from uc_evt_bench.hievt.agap.inputs import grey, network_input, network_input_np
-from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
+from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor, channels_last
 from uc_evt_bench.hievt.agap.storage import stored_state, widened_state
 
 POLICY_FORMAT = "agap-policy-v1"
@@ -45,7 +45,7 @@ class AGAPPolicy:
         # The control-loop path: one frame, the actor's mode, no log-probability.
         x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input)
         goal = None if goal is None else torch.from_numpy(goal)[None]
-        z = self.trunk.aligner(torch.from_numpy(x)[None].contiguous(memory_format=torch.channels_last), goal)
+        z = self.trunk.aligner(channels_last(torch.from_numpy(x)[None]), goal)
         h, self._state = self.trunk.lstm(z[None], self._state)
         mean = self.actor.net(h[0, 0])[: self.cfg.action_dim]
         return self._env_command(torch.tanh(mean).numpy())
