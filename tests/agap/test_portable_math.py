@@ -103,8 +103,8 @@ def convolution_kernels(goal_input: str) -> list[tuple[str, str, str]]:
 @pytest.mark.parametrize("one_plane", ["vector", "none"])
 def test_a_one_plane_input_takes_the_image_goals_convolution_kernels(one_plane):
     # session 21: laid out NCHW, a one-plane input (the vector-goal ablation, the ensembled-RL members) ran
-    # oneDNN's blocked direct convolution, whose 8- or 16-channel blocks follow the CPU's vector width, and its
-    # AVX-512 records did not replay on an AVX2 CPU; the image goal's NHWC kernels did, all 1 700 episodes
+    # oneDNN's blocked direct convolution on an AVX2 CPU, and their AVX-512 records did not replay there; on the
+    # image goal's NHWC kernels they replay bit for bit, as the image-goal entries' 1 700 episodes did
     image = convolution_kernels("image")
     assert len(image) == 2 and all("acdb" in src and "acdb" in dst for _, src, dst in image), image  # NHWC
     assert convolution_kernels(one_plane) == image

@@ -50,10 +50,11 @@ def channels_last(frames: torch.Tensor) -> torch.Tensor:
     """(N, P, S, S) frames laid out channels-last, by their strides, for any number of planes P.
 
     For P = 1 ``frames.contiguous(memory_format=torch.channels_last)`` leaves the strides as they are (a
-    one-plane stride is free), torch reads the tensor as NCHW, and oneDNN then runs a blocked direct convolution
-    whose blocks are 8 channels wide on AVX2 and 16 on AVX-512: its sums round by CPU (session 21). Laid out
-    NHWC, a one-plane input takes the same convolution kernels as the two-plane image-goal input, whose actions
-    are bit-identical on AVX2 and AVX-512 CPUs. For P > 1 the layout is ``.contiguous(memory_format=torch.channels_last)``'s.
+    one-plane stride is free), torch reads the tensor as NCHW, and on an AVX2 CPU oneDNN then runs a blocked
+    direct convolution that rounds otherwise than the AVX-512 CPUs the leaderboard's one-plane entries were
+    recorded on (session 21). Laid out NHWC, a one-plane input takes the image-goal input's kernels, and its
+    episodes on AVX2 come out bit-identical to those records. For P > 1 the layout is that of
+    ``frames.contiguous(memory_format=torch.channels_last)``.
     """
     return torch.empty_like(frames, memory_format=torch.channels_last).copy_(frames)  # strides set even for P = 1
 
