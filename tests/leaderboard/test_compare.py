@@ -83,12 +83,13 @@ def test_the_base_is_chosen_by_name_and_bad_input_says_what_was_expected(tmp_pat
 
 
 def test_the_cli_compares_the_boards_table3_entries(capsys):
-    """The README's figures: against hievt's 181 of 200, the vector goal 186 (12 won, 7 lost)."""
+    """The README's figures: against hievt-no-action-scale's 181 of 200 (the recipe it changes one thing of), the
+    vector goal 186 (12 won, 7 lost)."""
     board = REPO / "leaderboard"
-    assert main(["compare", str(board / "hievt" / "switches.json.gz"),
+    assert main(["compare", str(board / "hievt-no-action-scale" / "switches.json.gz"),
                  str(board / "hievt-vector-goal" / "switches.json.gz")]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("hievt-vector-goal against hievt\n")
+    assert out.startswith("hievt-vector-goal against hievt-no-action-scale\n")
     pooled = out.strip().splitlines()[-1].split()
     assert pooled[:8] == ["all", "200", "0.905", "0.930", "12", "7", "+5", "±4.4"]
     docs = (REPO / "docs" / "leaderboard.md").read_text()
