@@ -57,9 +57,8 @@ def test_fast_path_equals_the_training_forward_pass(goal_input, mask_input):
         with torch.no_grad():
             _, h, policy._state = policy.trunk(x, policy._state, goal)
             slow, _ = policy.actor(h[0, 0], deterministic=True)
-        # the actor's units → the env's: the shipped policy learnt the teacher's commands times 0.9
-        scale = np.float32(policy.cfg.action_scale)
-        np.testing.assert_array_equal(a, np.clip(slow.numpy() / scale, -1.0, 1.0) if scale != 1 else slow.numpy())
+        # in the env's units: the shipped policy learnt the teacher's commands times 0.9 (tests/hievt/test_agent.py)
+        np.testing.assert_array_equal(a, policy._env_command(slow.numpy()))
 
 
 def test_the_target_only_input_keeps_the_targets_pixels_and_drops_every_other_category():

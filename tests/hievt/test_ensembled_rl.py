@@ -70,7 +70,8 @@ def test_each_ablation_ships_its_own_weights_with_the_goal_input_its_name_says()
     from uc_evt_bench.hievt.agap import load_policy
 
     weights = ASSETS / "weights"
-    files = {"hievt-no-action-scale": "agap_flexibleroom_no_action_scale.pt", "vector-goal": "agap_flexibleroom_vector_goal.pt",
+    files = {"hievt-no-action-scale": "agap_flexibleroom_no_action_scale.pt",
+             "vector-goal": "agap_flexibleroom_vector_goal.pt",
              "no-reward-regression": "agap_flexibleroom_no_reward_regression.pt",
              "polar-reward": "agap_flexibleroom_polar_reward.pt"}
     mask = np.zeros((64, 64, 3), np.uint8)
