@@ -1,6 +1,7 @@
 """Tiny training runs on the tiny dataset: logs, curves, checkpoints, exact resume, save → load → same actions."""
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -135,3 +136,44 @@ def test_a_half_precision_file_is_half_the_size_and_acts_like_its_rounded_weight
     diffs = [np.abs(policy.act(masks[k], data.goal_box[k]) - loaded.act(masks[k], data.goal_box[k])).max()
              for k in range(12)]
     assert 0 < max(diffs) < 1e-2  # a different policy, but only by the rounding of its weights
+
+
+def test_burn_in_splits_off_the_first_observations(data):
+    starts = data.sequence_starts(8 + 3)
+    batch = data.sample(np.random.default_rng(1), starts, 5, 8 + 3)
+    (grey, goal_box), rest = batch.split_burn_in(3)
+    assert grey.shape == (5, 3, 64, 64) and goal_box.shape == (5, 3, 4)
+    assert rest.grey.shape == (5, 9, 64, 64) and rest.action.shape == (5, 8, 2) and rest.iou.shape == (5, 9)
+    # the sequence starts at the window's 4th observation, with its transition
+    assert torch.equal(rest.grey[:, 0], batch.grey[:, 3]) and torch.equal(rest.action[:, 0], batch.action[:, 3])
+    assert torch.equal(grey, batch.grey[:, :3]) and torch.equal(rest.reward, batch.reward[:, 3:])
+    with pytest.raises(ValueError, match="more transitions"):
+        batch.split_burn_in(11)
+
+
+def test_burn_in_observations_set_the_state_the_losses_see(data):
+    cql = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3, burn_in=3)
+    batch = data.sample(np.random.default_rng(2), data.sequence_starts(11), 4, 11)
+    other = dataclasses.replace(batch, grey=batch.grey.clone())
+    other.grey[:, :3] = 0  # other burn-in frames, the same sequence after them
+    first, second = CQLSAC(AGAPConfig(), cql, seed=5), CQLSAC(AGAPConfig(), cql, seed=5)
+    torch.manual_seed(0)
+    a = first.update(batch)
+    torch.manual_seed(0)
+    b = second.update(other)
+    assert a["q_data"] != b["q_data"]  # the critics read an LSTM state that the burn-in frames left
+    plain = CQLSAC(AGAPConfig(), SMALL, seed=5)  # the same nets without a burn-in: a zero state
+    torch.manual_seed(0)
+    c = plain.update(batch.split_burn_in(3)[1])
+    assert c["q_data"] not in (a["q_data"], b["q_data"])
+    with pytest.raises(ValueError, match="seq_len \\+ burn_in = 11"):
+        first.update(batch.split_burn_in(3)[1])
+
+
+def test_a_run_with_burn_in_samples_longer_windows(tmp_path, data):
+    cql = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3, burn_in=4)
+    run = train(_cfg(tmp_path, "burn", updates=2, cql=cql), data=data, progress=False)
+    assert load_policy(run / "policy.pt").training["config"]["cql"]["burn_in"] == 4
+    assert parse_args(["--burn-in", "4"]).cql.burn_in == 4
+    with pytest.raises(ValueError, match="burn_in"):
+        CQLConfig(burn_in=-1)

@@ -50,6 +50,10 @@ class CQLConfig:
     gamma: float = 0.99  # discount (Table 7)
     batch_size: int = 128  # sequences per update (Table 7)
     seq_len: int = 20  # transitions per sequence, the "LSTM update step" (Table 7)
+    # Not in the paper: observations run through the trunk before each sequence, without gradients or losses,
+    # so the LSTM state the losses see has a past, as it has when acting (R2D2's burn-in, Kapturowski et al.
+    # 2019, from a zero state since no state is stored). 0: off (each sequence starts from a zero state).
+    burn_in: int = 0
     tau: float = 0.005  # Polyak rate of the target critics
     cql_weight: float = 5.0  # weight of the conservative term (CQL's min_q_weight)
     cql_n_actions: int = 10  # actions of each kind (uniform, π(s), π(s')) in the log-sum-exp estimate
@@ -69,6 +73,8 @@ class CQLConfig:
     def __post_init__(self):
         if not self.bc_weight >= 0.0:
             raise ValueError(f"bc_weight must be >= 0, got {self.bc_weight!r}")
+        if not (isinstance(self.burn_in, int) and self.burn_in >= 0):
+            raise ValueError(f"burn_in must be an int >= 0 observations, got {self.burn_in!r}")
         if not (isinstance(self.shift_px, int) and 0 <= self.shift_px < 16):
             raise ValueError(f"shift_px must be an int in [0, 16) pixels, got {self.shift_px!r}")
         if self.reward not in REWARDS:

@@ -1,8 +1,9 @@
 """Goal-conditioned CQL-SAC over LSTM sequences: one update of the aligner, LSTM, twin critics, actor and alpha.
 
 Sharing: the aligner and LSTM run once over the L + 1 frames of each sequence; their outputs serve as s for
-steps 0..L-1 and as s' for steps 1..L. The critic, conservative and reward-regression losses train the
-trunk; the actor and the targets read its outputs detached (as DrQ / SAC-AE do with a shared encoder), so
+steps 0..L-1 and as s' for steps 1..L. With a burn-in the trunk first runs, without gradients, over the
+observations before the sequence, which then starts from the LSTM state they leave. The critic, conservative
+and reward-regression losses train the trunk; the actor and the targets read its outputs detached (as DrQ / SAC-AE do with a shared encoder), so
 the target needs no second encoder pass: only the critic heads have Polyak targets.
 """
 
@@ -39,8 +40,17 @@ class CQLSAC:
         cfg, n, a_dim = self.cfg, self.cfg.cql_n_actions, self.agap.action_dim
         if self.agap.action_scale != 1.0:  # the teacher's commands in the actor's units
             batch = dataclasses.replace(batch, action=batch.action * self.agap.action_scale)
+        if batch.action.shape[1] != cfg.seq_len + cfg.burn_in:
+            raise ValueError(f"sequences must have seq_len + burn_in = {cfg.seq_len + cfg.burn_in} transitions, "
+                             f"got {batch.action.shape[1]}")
+        state = None
+        if cfg.burn_in:  # the LSTM state after the burn-in observations, which the losses do not see
+            (grey, goal_box), batch = batch.split_burn_in(cfg.burn_in)
+            with torch.no_grad():
+                x, goal = network_input(self.agap.goal_input, grey, goal_box, self.agap.mask_input)
+                _, _, state = self.trunk(x, goal=goal)
         x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input)
-        z, h, _ = self.trunk(x, goal=goal)
+        z, h, _ = self.trunk(x, state, goal=goal)
         predicted_iou = self.trunk.aligner.reward_head(z).squeeze(-1)
         hs, hn = h[:, :-1], h[:, 1:].detach()
         hs_fixed = hs.detach()

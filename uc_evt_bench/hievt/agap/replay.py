@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import minari
 import numpy as np
@@ -37,6 +37,15 @@ class SequenceBatch:
     reward: torch.Tensor  # (B, L) IoU after each action (equation 4)
     terminated: torch.Tensor  # (B, L) bool
     teacher: torch.Tensor  # (B, L) bool: the action is the teacher's own, not one of its random bursts
+
+    def split_burn_in(self, n: int) -> tuple[tuple[torch.Tensor, torch.Tensor], "SequenceBatch"]:
+        """The first ``n`` observations' (masks, goal boxes), to burn the LSTM in on, and the batch of the last
+        L - n transitions, whose first observation follows them."""
+        if not 0 <= n < self.action.shape[1]:
+            raise ValueError(f"burn-in of {n} observations needs sequences of more transitions, "
+                             f"got {self.action.shape[1]}")
+        rest = {f.name: getattr(self, f.name)[:, n:] for f in fields(self)}
+        return (self.grey[:, :n], self.goal_box[:, :n]), SequenceBatch(**rest)
 
 
 class OfflineData:

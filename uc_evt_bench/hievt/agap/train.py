@@ -68,7 +68,8 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     data = data if data is not None else load_data(cfg, progress)
     if data.grey.shape[-1] != cfg.agap.obs_size:
         raise ValueError(f"the dataset's masks are {data.grey.shape[-1]} px, the network expects {cfg.agap.obs_size}")
-    starts = data.sequence_starts(cfg.cql.seq_len)
+    window = cfg.cql.burn_in + cfg.cql.seq_len  # transitions sampled per sequence
+    starts = data.sequence_starts(window)
     env = (gym.make(cfg.eval_env_id, max_steps=cfg.eval_max_steps, max_episode_steps=cfg.eval_max_steps)
            if cfg.eval_every else None)
     policy = AGAPPolicy(cfg.agap, algo.trunk, algo.actor)
@@ -79,7 +80,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     sums: dict[str, float] = {}
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
     for u in range(done + 1, cfg.updates + 1):
-        batch = random_shift(data.sample(rng, starts, cfg.cql.batch_size, cfg.cql.seq_len), cfg.cql.shift_px)
+        batch = random_shift(data.sample(rng, starts, cfg.cql.batch_size, window), cfg.cql.shift_px)
         for k, v in algo.update(batch).items():
             sums[k] = sums.get(k, 0.0) + v
         bar.update()
