@@ -1,8 +1,9 @@
 """How an agent loses the target, and how far from the goal distance it holds it: a replay diagnostic.
 
-Runs an agent on a protocol's seeded episodes (the runner's jobs, env and seeds, so each one is the episode a
-results file of that run holds) and reads the ground truth the agent never sees. For every episode that ends
-"lost" it names why the target stopped counting as visible at the start of the final unseen stretch:
+Runs an agent on a protocol's seeded episodes (``uc_evt_bench.runner.replay``: the runner's jobs, env and seeds,
+so each one is the episode a results file of that run holds) and reads the ground truth the agent never sees.
+For every episode that ends "lost" it names why the target stopped counting as visible at the start of the
+final unseen stretch:
 
 - ``beyond 7.5 m``: in view but more than 750 cm away (the env's visibility range);
 - ``out of the side``: more than 45° off the heading;
@@ -29,10 +30,9 @@ import math
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.agents.protocol import act_function
-from uc_evt_bench.runner.episode import make_env
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
+from uc_evt_bench.runner.replay import EpisodeReplay
 from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
 
 CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
@@ -69,26 +69,18 @@ def faces_hidden_target(cause: str | None, end_theta_deg: float, straight_way: b
 
 def replay(agent, job) -> dict:
     """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step."""
-    env = make_env(job)
-    act = act_function(agent)
-    agent.reset(seed=job.seed)
-    obs, info = env.reset(seed=job.seed)
-    tracker = env.unwrapped.world.tracker
-    rows, positions, done = [], [], False
-    while not done:
+    episode = EpisodeReplay(agent, job)
+    rows, positions = [], []
+    for _obs, info, _action in episode:
+        tracker = episode.env.unwrapped.world.tracker  # made by the reset
         rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
         positions.append((tracker.x, tracker.y))
-        action = act(obs, info)
-        obs, _r, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-    rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
-    positions.append((tracker.x, tracker.y))
-    max_steps = int(env.unwrapped.max_steps)
-    world = env.unwrapped.world
+    max_steps = int(episode.env.unwrapped.max_steps)
+    world = episode.env.unwrapped.world
     cell = world.scene.grid.cell
     straight_way = world.planner.line_is_walkable(cell(tracker.x, tracker.y), cell(world.target.walker.x,
                                                                                    world.target.walker.y))
-    env.close()
+    episode.close()
     cause, still = None, False
     if info["end_reason"] == "lost":
         start = final_unseen_start([r[2] for r in rows])

@@ -19,11 +19,10 @@ import argparse
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.agents.protocol import act_function
 from uc_evt_bench.oracle import StatePIDOracle
-from uc_evt_bench.runner.episode import make_env
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
+from uc_evt_bench.runner.replay import EpisodeReplay
 from uc_evt_bench.task.reward import VIEW_HALF_ANGLE_DEG
 
 BEARING_BINS_DEG = (-90, -30, -15, -5, 5, 15, 30, 90)
@@ -33,14 +32,12 @@ GONE_BINS_STEPS = (1, 5, 15, 60)
 def replay(agent, job) -> tuple[list, list]:
     """One episode: (bearing error, agent turn, PID turn, agent forward, PID forward) on visible steps, and
     (steps gone, agent turn towards the target, PID turn towards it) on steps with the target out of the side."""
-    env, teacher = make_env(job), StatePIDOracle()
-    act = act_function(agent)
-    agent.reset(seed=job.seed)
+    episode, teacher = EpisodeReplay(agent, job), StatePIDOracle()
     teacher.reset()
-    obs, info = env.reset(seed=job.seed)
-    seen, gone, done, steps_gone = [], [], False, 0
-    while not done:
-        action = act(obs, info)
+    seen, gone, steps_gone = [], [], 0
+    for obs, info, action in episode:
+        if action is None:  # the end: no command follows
+            break
         pid = teacher.act(obs, info)
         steps_gone = 0 if info["target_visible"] else steps_gone + 1
         if info["target_visible"]:
@@ -48,9 +45,7 @@ def replay(agent, job) -> tuple[list, list]:
         elif abs(info["theta"]) > VIEW_HALF_ANGLE_DEG:
             side = np.sign(info["theta"])
             gone.append((steps_gone, side * action[1], side * pid[1]))
-        obs, _r, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-    env.close()
+    episode.close()
     return seen, gone
 
 
