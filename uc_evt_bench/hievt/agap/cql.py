@@ -3,8 +3,9 @@
 Sharing: the aligner and LSTM run once over the L + 1 frames of each sequence; their outputs serve as s for
 steps 0..L-1 and as s' for steps 1..L. With a burn-in the trunk first runs, without gradients, over the
 observations before the sequence, which then starts from the LSTM state they leave. The critic, conservative
-and reward-regression losses train the trunk; the actor and the targets read its outputs detached (as DrQ / SAC-AE do with a shared encoder), so
-the target needs no second encoder pass: only the critic heads have Polyak targets.
+and reward-regression losses train the trunk; the actor and the targets read its outputs detached (as DrQ /
+SAC-AE do with a shared encoder), so the target needs no second encoder pass: only the critic heads have
+Polyak targets.
 """
 
 from __future__ import annotations
@@ -38,8 +39,6 @@ class CQLSAC:
 
     def update(self, batch: SequenceBatch) -> dict[str, float]:
         cfg, n, a_dim = self.cfg, self.cfg.cql_n_actions, self.agap.action_dim
-        if self.agap.action_scale != 1.0:  # the teacher's commands in the actor's units
-            batch = dataclasses.replace(batch, action=batch.action * self.agap.action_scale)
         if batch.action.shape[1] != cfg.seq_len + cfg.burn_in:
             raise ValueError(f"sequences must have seq_len + burn_in = {cfg.seq_len + cfg.burn_in} transitions, "
                              f"got {batch.action.shape[1]}")
@@ -49,6 +48,8 @@ class CQLSAC:
             with torch.no_grad():
                 x, goal = network_input(self.agap.goal_input, grey, goal_box, self.agap.mask_input)
                 _, _, state = self.trunk(x, goal=goal)
+        if self.agap.action_scale != 1.0:  # the teacher's commands in the actor's units (the burn-in's unused)
+            batch = dataclasses.replace(batch, action=batch.action * self.agap.action_scale)
         x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input)
         z, h, _ = self.trunk(x, state, goal=goal)
         predicted_iou = self.trunk.aligner.reward_head(z).squeeze(-1)
