@@ -77,7 +77,9 @@ def main() -> None:
     sys.path.insert(0, str(Path(__file__).parent))
     import scene_table
 
-    scene_table.ANGULAR_SCALE_DPS = args.turn_rate  # the oracle's full-rate turn per step
+    from uc_evt_bench import planned_oracle
+
+    planned_oracle.ANGULAR_SCALE_DPS = args.turn_rate  # the oracle's full-rate turn per step
     if args.follow_within is not None:
         scene_table.PlannedOracle.FOLLOW_WITHIN_CM = args.follow_within or None
     if args.backs_up:

@@ -153,3 +153,19 @@ def test_a_terminated_parallel_collection_stops_its_workers_and_keeps_what_it_wr
     with datasets_root(tmp_path):
         ds = minari.load_dataset("test/sigterm-v0")
     assert 1 <= ds.total_episodes and ds.total_steps < 100000
+
+
+def test_a_planned_teacher_dataset_in_the_occluder_room_replays_from_its_seeds(tmp_path):
+    from uc_evt_bench.data.episode import TeacherConfig
+
+    config = CollectConfig(env_kwargs={"scene": "flexible_room_occluders", "max_steps": 60}, base_seed=11,
+                           teacher=TeacherConfig(n_switches=1, expert="pid-planned"))
+    ds = collect(100, 1, "test/occluders/planned-v0", tmp_path, config, progress=False)
+    assert collection_config(ds)["teacher"]["expert"] == "pid-planned"
+    env = ds.recover_environment()
+    assert env.unwrapped.spec_scene.name == "FlexibleRoomOccluders" and env.unwrapped.spec_scene.target_waits_s
+    for ep, seed in zip(ds.iterate_episodes(), episode_seeds(ds)):
+        assert np.array_equal(replay_masks(env, seed, ep.actions), ep.observations["mask"])
+    again = collect_episode(gym.make(config.env_id, **config.env_kwargs), 11, config.teacher)
+    assert np.array_equal(again.actions, next(ds.iterate_episodes()).actions)  # the teacher is deterministic too
+    env.close()

@@ -64,3 +64,33 @@ def test_iou_reward_is_equation_4():
     assert iou_reward(box, box) == pytest.approx(1.0)
     assert iou_reward(box, None) == 0.0
     assert iou_reward((0.5, 0.5, 0.2, 0.4), (0.6, 0.5, 0.2, 0.4)) == pytest.approx(0.1 * 0.4 / (2 * 0.08 - 0.04))
+
+
+def test_an_unknown_expert_is_refused_with_the_known_ones():
+    from uc_evt_bench.data.episode import TeacherConfig
+    from uc_evt_bench.data.teacher import make_expert
+
+    with pytest.raises(ValueError, match=r"expert must be one of \('state-pid', 'pid-planned'\), got 'planned'"):
+        TeacherConfig(expert="planned")
+    with pytest.raises(ValueError, match="expert must be one of"):
+        make_expert("pid")
+    with pytest.raises(ValueError, match="pass the env"):
+        make_expert("pid-planned")
+
+
+def test_the_planned_expert_gets_the_teachers_goal_not_the_envs():
+    import gymnasium as gym
+
+    import uc_evt_bench  # noqa: F401
+    from uc_evt_bench.data.teacher import make_expert
+
+    env = gym.make("UCEVT-FlexibleRoom-v0", scene="flexible_room_occluders")
+    _obs, info = env.reset(seed=3)
+    teacher = NoisyPIDTeacher(np.random.default_rng(0), random_prob=0.0, expert=make_expert("pid-planned", env))
+    reference = make_expert("pid-planned", env)
+    goal = Goal(580.0, -20.0)
+    action, noisy = teacher.act(info["rho"], info["theta"], goal, info)
+    expected = reference.act(None, {**info, "goal_rho": 580.0, "goal_theta": -20.0})
+    assert not noisy and np.array_equal(action, expected)
+    assert not np.array_equal(expected, reference.act(None, info))  # the env's own goal would give another action
+    env.close()

@@ -1,20 +1,16 @@
-"""The feasibility oracle of scripts/scene_table.py: the paper's PID in the open, a planned path round obstacles."""
+"""The planned oracle (scripts/planned_oracle.py's feasibility check): the paper's PID in the open, a planned path
+round obstacles; and the teacher built on it, the PID unless the target is hidden behind something."""
 
-import importlib.util
 import math
 from collections import deque
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import uc_evt_bench  # noqa: F401
+from uc_evt_bench import planned_oracle
 from uc_evt_bench.oracle import StatePIDOracle
-
-_spec = importlib.util.spec_from_file_location("scene_table", Path(__file__).parents[2] / "scripts" / "scene_table.py")
-scene_table = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(scene_table)
 
 
 @pytest.fixture
@@ -22,7 +18,7 @@ def supermarket():
     env = gym.make("UCEVT-Supermarket-v0", target_speed_mps=1.0, distractors=1)
     env.reset(seed=1000)
     env.unwrapped.world.people[1].walker.x = 1e3  # the shopper is far away unless a test places them
-    oracle = scene_table.PlannedOracle(env)
+    oracle = planned_oracle.PlannedOracle(env)
     oracle.reset()
     yield env.unwrapped.world, oracle
     env.close()
@@ -59,14 +55,19 @@ def _place(world, tracker_xy, yaw, target_xy):
     world.target.walker.x, world.target.walker.y = target_xy
 
 
-def test_round_an_obstacle_it_drives_along_the_planned_path(supermarket):
-    world, oracle = supermarket
+def _facing_the_way_round(world, oracle, theta):
+    """The tracker on one side of a shelf, facing the planned way's first waypoint; the target hidden beyond."""
     a, b, path = _blocked_pair(world, oracle)
     heading = math.atan2(path[0][1] - a[1], path[0][0] - a[0])
-    info = {"rho": 100 * math.dist(a, b), "theta": 0.0, "goal_rho": 350.0, "goal_theta": 0.0,
-            "target_visible": False}
     _place(world, a, heading, b)
     oracle.path = []  # replan from here
+    return a, b, heading, {"rho": 100 * math.dist(a, b), "theta": theta, "goal_rho": 350.0, "goal_theta": 0.0,
+                           "target_visible": False}
+
+
+def test_round_an_obstacle_it_drives_along_the_planned_path(supermarket):
+    world, oracle = supermarket
+    a, b, heading, info = _facing_the_way_round(world, oracle, 0.0)
     action = oracle.act(None, info)
     assert action[0] == 1.0 and abs(action[1]) < 1e-3  # facing the first waypoint: full speed, no turn
     _place(world, a, heading + math.pi / 2, b)  # the waypoint is now 90° to the right
@@ -185,7 +186,7 @@ def _hidden_ahead(a, b):
 
 
 def _segment_to_path(p, start, path):
-    return [scene_table._segment_distance(p, u, v) for u, v in zip([start] + path[:-1], path)]
+    return [planned_oracle._segment_distance(p, u, v) for u, v in zip([start] + path[:-1], path)]
 
 
 def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
@@ -199,15 +200,15 @@ def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
     grid = world.scene.grid
     # The latest footprint a straight walk reaches is m or one beyond it, on the leg m -> b; every third is kept.
     first = oracle.path[0]
-    assert scene_table._segment_distance(first, m, b) < 0.15
+    assert planned_oracle._segment_distance(first, m, b) < 0.15
     assert oracle.planner.line_is_walkable(grid.cell(*a), grid.cell(*first))
     assert oracle.path[-1] == b and len(oracle.path) <= len(footprints) // 3 + 2
-    assert all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert all(planned_oracle._segment_distance(p, m, b) < 0.15 for p in oracle.path)
     assert action[0] > 0.0  # on its way (facing m, the first footprint is nearly straight ahead)
     # Stuck a moment ago (strict), it takes the planned way instead: none of it runs along m -> b.
     oracle.path, oracle.strict = [], 10
     oracle.act(None, info)
-    assert not all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert not all(planned_oracle._segment_distance(p, m, b) < 0.15 for p in oracle.path)
 
 
 def test_footsteps_through_a_person_are_not_taken(supermarket):
@@ -220,7 +221,7 @@ def test_footsteps_through_a_person_are_not_taken(supermarket):
     _place(world, a, 0.0, b)
     oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
     oracle.act(None, info)
-    assert oracle.path and not all(scene_table._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert oracle.path and not all(planned_oracle._segment_distance(p, m, b) < 0.15 for p in oracle.path)
 
 
 def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermarket):
@@ -233,10 +234,56 @@ def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermar
     oracle.act(None, info)
     trail_way = list(oracle.path)
     planned = oracle.planner.plan(a, b)
-    extra_m = scene_table._length(a, trail_way) - scene_table._length(a, planned)
+    extra_m = planned_oracle._length(a, trail_way) - planned_oracle._length(a, planned)
     assert extra_m > 0.0
     for allowed_m, expected in ((extra_m + 0.05, trail_way), (extra_m - 0.05, planned)):
         oracle.TRAIL_DETOUR_M = allowed_m
         oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
         oracle.act(None, info)
         assert oracle.path == expected
+
+
+@pytest.fixture
+def teacher_expert():
+    """``PIDUnlessHidden`` in the Supermarket, with the shopper out of the way."""
+    env = gym.make("UCEVT-Supermarket-v0", target_speed_mps=1.0, distractors=1)
+    env.reset(seed=1000)
+    env.unwrapped.world.people[1].walker.x = 1e3
+    expert = planned_oracle.PIDUnlessHidden(env)
+    expert.reset()
+    yield env.unwrapped.world, expert
+    env.close()
+
+
+def test_the_teacher_expert_is_the_papers_pid_while_it_sees_the_target_or_could_walk_to_it(teacher_expert):
+    world, expert = teacher_expert
+    a, b = _open_pair(world, expert, 2.0, 4.0)
+    _place(world, a, 0.0, b)
+    pid = StatePIDOracle()
+    # Seen at 300 cm with a 450 cm goal: the PID backs off at full rate (error -150 cm, gain 5 cm/s per cm, far
+    # past the 100 cm/s top speed), where the feasibility oracle's 250 cm cap would drive it closer. Out of view
+    # (60° to the right) but a straight walk away: still the PID, which turns right at full rate (60° error,
+    # 1 °/s per °, over the 30 °/s top rate) and closes the 50 cm to a 250 cm goal at full speed.
+    for info in ({"rho": 300.0, "theta": 10.0, "goal_rho": 450.0, "goal_theta": 20.0, "target_visible": True},
+                 {"rho": 300.0, "theta": 60.0, "goal_rho": 250.0, "goal_theta": 0.0, "target_visible": False}):
+        pid.reset()
+        expert.pid.reset()
+        action = expert.act(None, info)
+        assert np.array_equal(action, pid.act(None, info))
+    assert np.array_equal(expert.act(None, {"rho": 300.0, "theta": 10.0, "goal_rho": 450.0, "goal_theta": 20.0,
+                                            "target_visible": True})[:1], [-1.0])
+    assert len(expert.trail) == 3 and expert.trail[-1] == b  # the footsteps are kept for a later chase
+
+
+def test_the_teacher_expert_walks_round_what_hides_the_target_and_keeps_the_chase_over_a_goal_switch(teacher_expert):
+    world, expert = teacher_expert
+    _a, _b, _heading, info = _facing_the_way_round(world, expert, 90.0)
+    action = expert.act(None, info)
+    assert action[0] == 1.0 and abs(action[1]) < 1e-3  # along the planned way, where the PID would turn right
+    assert not np.array_equal(action, StatePIDOracle().act(None, info))
+    chase = list(expert.path)
+    expert.new_goal()
+    assert expert.path == chase and expert.pid.angle.integral == 0.0  # the PID restarts, the chase goes on
+    info["target_visible"] = True  # seen again over the shelf's end: the PID takes over and drops the chase
+    expert.act(None, info)
+    assert expert.path == []

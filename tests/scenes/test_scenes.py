@@ -9,7 +9,7 @@ from scipy import ndimage
 from uc_evt_bench import env_ids
 from uc_evt_bench.oracle import StatePIDOracle
 from uc_evt_bench.world import categories
-from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
+from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec, scene_file
 from uc_evt_bench.world.terrain import elevation_levels
 
 UNSEEN = env_ids("unseen")
@@ -29,6 +29,25 @@ def test_nine_unseen_scenes_are_registered_from_their_files():
     for path in SCENES_DIR.glob("*.json"):
         spec = SceneSpec.load(path)
         assert spec.randomise_by_default == (spec.split == "train")
+
+
+def test_the_training_only_room_hides_the_whole_person_and_is_not_registered():
+    """FlexibleRoomOccluders: FlexibleRoom's furniture plus three kinds that stand above the 1 m camera."""
+    assert "UCEVT-FlexibleRoomOccluders-v0" not in env_ids() and len(env_ids()) == 10
+    room = SceneSpec.load(SCENES_DIR / "flexible_room.json")
+    occluders = SceneSpec.load(scene_file("flexible_room_occluders"))
+    tops = {k.kind: max(z + hz for _dx, _dy, z, _hx, _hy, hz in k.parts) for k in occluders.furniture}
+    assert max(max(z + hz for *_, z, _hx, _hy, hz in k.parts) for k in room.furniture if k.kind != "pillar") <= 0.9
+    assert tops["wardrobe"] == 2.0 and tops["partition"] == 1.8 and tops["bookcase"] == 1.9
+    assert occluders.furniture[:len(room.furniture)] == room.furniture
+    assert occluders.target_waits_s == 1.0 and room.target_waits_s is None  # the unseen scenes' user, who waits
+    env = gym.make("UCEVT-FlexibleRoom-v0", scene="flexible_room_occluders")
+    env.reset(seed=0)
+    assert env.unwrapped.spec_scene.name == "FlexibleRoomOccluders"
+    env.close()
+    with pytest.raises(ValueError, match=r"scene must be a SceneSpec or one of \[.*'flexible_room_occluders'.*\], "
+                                         r"got 'flexible-room'"):
+        gym.make("UCEVT-FlexibleRoom-v0", scene="flexible-room")
 
 
 @pytest.mark.parametrize("env_id", UNSEEN)

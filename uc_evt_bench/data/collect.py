@@ -24,6 +24,7 @@ from tqdm import tqdm
 from uc_evt_bench.data import DEFAULT_DATASET_ID
 from uc_evt_bench.data import dataset as store
 from uc_evt_bench.data.episode import TeacherConfig, collect_episode
+from uc_evt_bench.data.teacher import EXPERTS
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
 
 # The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
@@ -129,11 +130,14 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--n-switches", type=int, default=TeacherConfig.n_switches)
     p.add_argument("--fixed-goal", type=float, nargs=2, metavar=("RHO_CM", "THETA_DEG"), default=None,
                    help="one goal for every step (an ensembled-RL member's data, appendix D), e.g. 200 0")
+    p.add_argument("--expert", choices=EXPERTS, default=TeacherConfig.expert,
+                   help="the teacher's noise-free policy: the paper's state PID, or the PID with a planned chase "
+                        "round whatever hides the target (not in the paper)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])
     config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **json.loads(a.env_kwargs)}, a.base_seed,
-                           TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed))
+                           TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed, a.expert))
     try:
         with sigterm_as_interrupt():
             ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)

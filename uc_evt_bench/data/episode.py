@@ -9,7 +9,7 @@ import numpy as np
 from minari.data_collector import EpisodeBuffer
 
 from uc_evt_bench.data.records import INFO_KEYS, NO_BOX, goal_box, iou_reward
-from uc_evt_bench.data.teacher import NoisyPIDTeacher, goal_at, sample_goal_schedule
+from uc_evt_bench.data.teacher import EXPERTS, NoisyPIDTeacher, goal_at, make_expert, sample_goal_schedule
 from uc_evt_bench.task.goals import Goal
 
 TEACHER_STREAM = 0x7EAC  # the teacher's random stream is (TEACHER_STREAM, episode seed): the seed alone replays it
@@ -23,6 +23,11 @@ class TeacherConfig:
     max_hold: int = 4  # a burst holds its action for L ∈ [1, max_hold] steps
     n_switches: int = 4  # goal switches per episode after the first goal (the paper's 0-4; we take the most)
     fixed_goal: tuple[float, float] | None = None  # (rho* cm, theta* deg) for every step instead of drawn goals
+    expert: str = "state-pid"  # the noise-free policy: the paper's PID, or "pid-planned" (data.teacher.EXPERTS)
+
+    def __post_init__(self):
+        if self.expert not in EXPERTS:
+            raise ValueError(f"expert must be one of {EXPERTS}, got {self.expert!r}")
 
 
 def collect_episode(env: gym.Env, seed: int, config: TeacherConfig = TeacherConfig(),
@@ -32,9 +37,8 @@ def collect_episode(env: gym.Env, seed: int, config: TeacherConfig = TeacherConf
     fixed = None if config.fixed_goal is None else Goal(*map(float, config.fixed_goal))
     schedule = sample_goal_schedule(rng, config.n_switches, env.unwrapped.max_steps, fixed)
     switch_steps = {s.step for s in schedule[1:]}
-    teacher = NoisyPIDTeacher(rng, config.random_prob, config.max_hold)
-
     obs, info = env.reset(seed=seed)
+    teacher = NoisyPIDTeacher(rng, config.random_prob, config.max_hold, make_expert(config.expert, env))
     masks, boxes, actions, rewards, terms, truncs = [obs["mask"]], [], [], [], [], []
     infos = {k: [] for k in INFO_KEYS}
     t = 0
@@ -45,7 +49,7 @@ def collect_episode(env: gym.Env, seed: int, config: TeacherConfig = TeacherConf
         _record_info(infos, info, goal, box)
         if t in switch_steps:
             teacher.new_goal()
-        action, noisy = teacher.act(info["rho"], info["theta"], goal)
+        action, noisy = teacher.act(info["rho"], info["theta"], goal, info)
         infos["random_action"].append(noisy)
         obs, _env_reward, terminated, truncated, info = env.step(action)
         actions.append(action)

@@ -37,33 +37,56 @@ def goal_at(schedule: list[GoalSwitch], step: int) -> Goal:
     return [s.goal for s in schedule if s.step <= step][-1]
 
 
+EXPERTS = ("state-pid", "pid-planned")  # the paper's teacher; the PID with a planned chase round what hides the target
+
+
+def make_expert(name: str, env=None):
+    """The teacher's noise-free policy: ``"state-pid"`` (appendix C, Table 5) or ``"pid-planned"``
+    (``planned_oracle.PIDUnlessHidden``, not in the paper; it reads ``env``'s world, so make it after a reset)."""
+    if name == "state-pid":
+        return StatePIDOracle()
+    if name == "pid-planned":
+        from uc_evt_bench.planned_oracle import PIDUnlessHidden  # imports the world's planner
+
+        if env is None:
+            raise ValueError("the 'pid-planned' expert reads the world: pass the env (after its reset)")
+        expert = PIDUnlessHidden(env)
+        expert.reset()
+        return expert
+    raise ValueError(f"expert must be one of {EXPERTS}, got {name!r}")
+
+
 class NoisyPIDTeacher:
     """The state PID (Table 5 gains) that, with probability ``random_prob`` per step, takes a uniform random
-    action and holds it for L ∈ [1, ``max_hold``] steps, L drawn anew for every burst (appendix C)."""
+    action and holds it for L ∈ [1, ``max_hold``] steps, L drawn anew for every burst (appendix C).
 
-    def __init__(self, rng: np.random.Generator, random_prob: float = 0.15, max_hold: int = 4):
+    ``expert`` replaces the PID by another noise-free policy with ``act(observation, info)`` (``make_expert``);
+    it gets the env's ``info`` with the teacher's goal in ``goal_rho`` / ``goal_theta``."""
+
+    def __init__(self, rng: np.random.Generator, random_prob: float = 0.15, max_hold: int = 4, expert=None):
         if not 0.0 <= random_prob <= 1.0 or max_hold < 1:
             raise ValueError(f"random_prob must be in [0, 1] and max_hold >= 1, got {random_prob!r}, {max_hold!r}")
         self.rng, self.random_prob, self.max_hold = rng, random_prob, max_hold
-        self.pid = StatePIDOracle()
-        self.reset()
+        self.expert = StatePIDOracle() if expert is None else expert
+        self._held, self._left = None, 0
 
     def reset(self) -> None:
-        self.pid.reset()
+        self.expert.reset()
         self._held, self._left = None, 0
 
     def new_goal(self) -> None:
         """A goal switch: restart the PID so the jump in error gives no derivative kick."""
-        self.pid.reset()
+        getattr(self.expert, "new_goal", self.expert.reset)()
 
-    def act(self, rho_cm: float, theta_deg: float, goal: Goal) -> tuple[np.ndarray, bool]:
-        """The action and whether it is a noise action. The PID runs every step so its state stays current."""
-        pid_action = self.pid.act(None, {"rho": rho_cm, "theta": theta_deg, "goal_rho": goal.rho_cm,
-                                         "goal_theta": goal.theta_deg})
+    def act(self, rho_cm: float, theta_deg: float, goal: Goal, info: dict | None = None) -> tuple[np.ndarray, bool]:
+        """The action and whether it is a noise action. The expert runs every step so its state stays current."""
+        expert_info = {**(info or {}), "rho": rho_cm, "theta": theta_deg, "goal_rho": goal.rho_cm,
+                       "goal_theta": goal.theta_deg}
+        expert_action = self.expert.act(None, expert_info)
         if self._left == 0 and self.rng.random() < self.random_prob:
             self._held = self.rng.uniform(-1.0, 1.0, 2).astype(np.float32)
             self._left = int(self.rng.integers(1, self.max_hold + 1))
         if self._left > 0:
             self._left -= 1
             return self._held.copy(), True
-        return pid_action, False
+        return expert_action, False

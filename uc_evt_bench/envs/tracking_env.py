@@ -15,7 +15,7 @@ from uc_evt_bench.task import reward as rules
 from uc_evt_bench.task.instructions import InstructionSpace, load_instructions
 from uc_evt_bench.task.schedule import make_schedule
 from uc_evt_bench.world.camera import FAR_M
-from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
+from uc_evt_bench.world.scene import SceneSpec, scene_file
 from uc_evt_bench.world.world import World
 
 LINEAR_SCALE_MPS = 1.0  # action[0] = 1 drives forward at 100 cm/s
@@ -159,7 +159,7 @@ class UCEVTEnv(gym.Env):
                  target_speed_mps: float | None = None, randomise: bool | None = None, layout_seed: int = 0,
                  theta_max_deg: float = rules.THETA_MAX_DEG, max_steps: int = 500, user: str | None = None):
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        spec = (scene if isinstance(scene, SceneSpec) else SceneSpec.load(SCENES_DIR / f"{scene}.json")).with_user(user)
+        spec = (scene if isinstance(scene, SceneSpec) else SceneSpec.load(scene_file(scene))).with_user(user)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not (isinstance(obs_size, int) and 16 <= obs_size <= 1024):

@@ -17,12 +17,22 @@ from uc_evt_bench.world.navigation import OccupancyGrid, rasterise_box
 from uc_evt_bench.world.terrain import TerrainPiece, build_terrain, cliff_band
 from uc_evt_bench.world.vehicles import Car, Lane, Traffic
 
-SCENES_DIR = ASSETS / "scenes"
+SCENES_DIR = ASSETS / "scenes"  # the benchmark's scenes, each registered as UCEVT-<name>-v0
+TRAINING_SCENES_DIR = ASSETS / "training_scenes"  # scenes for collecting data only: not registered, never scored
 TEXTURES_DIR = ASSETS / "textures"
 _WALL_T = 0.2  # wall thickness [m]
 _GAP_M = 1.2  # least free gap between random pieces [m]
 _OVERHEAD_M = 2.0  # parts whose bottom is higher than this above their base (lintels, canopies, beams) do not block
 _MAX_PARTS = 16  # PyBullet's limit on the boxes of one compound visual shape
+
+
+def scene_file(name: str) -> Path:
+    """The file of the scene called ``name``: a benchmark scene, else a training-only one."""
+    for folder in (SCENES_DIR, TRAINING_SCENES_DIR):
+        if (folder / f"{name}.json").is_file():
+            return folder / f"{name}.json"
+    known = sorted(p.stem for folder in (SCENES_DIR, TRAINING_SCENES_DIR) for p in folder.glob("*.json"))
+    raise ValueError(f"scene must be a SceneSpec or one of {known}, got {name!r}")
 
 
 @dataclass(frozen=True)
