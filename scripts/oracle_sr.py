@@ -23,11 +23,13 @@ def main() -> None:
     ap.add_argument("--scene", default=None, help="a scene file's name for the env's world (default: the env's own)")
     args = ap.parse_args()
     env_kwargs = {} if args.scene is None else {"scene": args.scene}
-    print(f"seeds {FIRST_SEED}-{FIRST_SEED + args.episodes - 1}, oracle {args.oracle}, scene {args.scene or 'the env id's'}")
+    scene = args.scene or "the env's own"
+    print(f"seeds {FIRST_SEED}-{FIRST_SEED + args.episodes - 1}, oracle {args.oracle}, scene {scene}")
     for speed in args.speeds:
         r = oracle_run(args.env, speed, args.episodes, oracle=args.oracle, **env_kwargs)
-        print(f"{args.env} speed {speed:.1f} m/s: SR {r['SR']:.2f}  AR {r['AR']:.1f}  hidden {100 * r['hidden']:.1f} %  "
-              f"ends {r['reasons']}  failed (seed, step, reason) {r['failed']}", flush=True)
+        print(f"{args.env} speed {speed:.1f} m/s: SR {r['SR']:.2f}  AR {r['AR']:.1f}  "
+              f"hidden {100 * r['hidden']:.1f} %  ends {r['reasons']}  failed (seed, step, reason) {r['failed']}",
+              flush=True)
 
 
 if __name__ == "__main__":
