@@ -207,8 +207,9 @@ class PIDUnlessHidden(PlannedOracle):
     or could walk straight to it, it acts as the PID does, towards the goal in ``info`` (``goal_rho``,
     ``goal_theta``) and with the PID's own turn. Once the target is out of sight behind something (no target
     pixel, or outside the view, and no walkable straight line), it walks the target's footsteps or a planned path
-    as ``PlannedOracle`` does, with no cap on the goal's distance. The PID drove straight at a target hidden behind
-    a tall piece of FlexibleRoom furniture and lost it; this way the data shows a tracker going round.
+    as ``PlannedOracle`` does, with no cap on the goal's distance. The PID alone drives straight at a hidden target
+    and jams on what hides it: in the training room with tall furniture (``flexible_room_occluders``) it kept 11 of
+    20 episodes at 1.0 m/s, this expert 19 (docs/agap.md, "A teacher that goes round what hides the target").
     """
 
     FOLLOW_WITHIN_CM = None  # the task's own distance goal, not the feasibility check's 250 cm
@@ -216,6 +217,8 @@ class PIDUnlessHidden(PlannedOracle):
     def act(self, observation, info) -> np.ndarray:
         t, g, grid = self.world.tracker, self.world.target.walker, self.world.scene.grid
         start, goal = (t.x, t.y), (g.x, g.y)
+        # Seen: no planner needed (the common case). Hidden: the same walkability test as the chase's own, people on
+        # the line counted, so a hidden target with a straight walk to it stays the PID's.
         if info["target_visible"] or self._planner_now(self._people_in_the_way(start, [goal])).line_is_walkable(
                 grid.cell(*start), grid.cell(*goal)):
             self.trail.append(goal)  # the footsteps a later chase walks

@@ -123,7 +123,8 @@ class UCEVTEnv(gym.Env):
     ``target_attributes`` (the target's appearance words, e.g. ``("red shirt", "blue trousers", "man")``).
 
     ## Arguments
-    ``scene`` (name in ``envs_assets/scenes`` or a ``SceneSpec``), ``obs_size``,
+    ``scene`` (name in ``envs_assets/scenes``, or in ``envs_assets/training_scenes``
+    for rooms that only collect data, or a ``SceneSpec``), ``obs_size``,
     ``rgb``, ``depth``, ``render_mode`` (None or "rgb_array"), ``instructions``
     (a table path or rows), ``n_switches`` (0–4 in the paper; default 4),
     ``relative_share`` (chance that a switch is relative; default 0, the
