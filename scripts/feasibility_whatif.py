@@ -85,7 +85,7 @@ def main() -> None:
     if args.backs_up:
         scene_table.PlannedOracle = _backing_up(scene_table.PlannedOracle)
     for env_id in args.env:
-        r = scene_table.oracle_run(env_id, args.target_speed, args.episodes, planned=True)
+        r = scene_table.oracle_run(env_id, args.target_speed, args.episodes, oracle="planned")
         print(f"top speed {args.top_speed} m/s, turn {args.turn_rate} deg/s, target x{args.target_factor[0]}-"
               f"{args.target_factor[1]} of {args.target_speed} m/s, scene fields {scene_fields or 'as described'}, "
               f"follow within {scene_table.PlannedOracle.FOLLOW_WITHIN_CM}, backs up {args.backs_up} | {env_id} | "

@@ -44,15 +44,15 @@ def layout_stats(env) -> dict:
     return {"levels": elevation_levels(grid.height_m, world.planner.free), "cover": float(grid.blocked[1:-1, 1:-1].mean())}
 
 
-def oracle_run(env_id: str, speed: float, episodes: int, planned: bool = False,
-               first_seed: int = FIRST_SEED, oracle: str | None = None, **env_kwargs) -> dict:
-    """SR, AR, end reasons and hidden-step share of the oracle (or ``PlannedOracle``) over seeded episodes.
+def oracle_run(env_id: str, speed: float, episodes: int, oracle: str = "pid", first_seed: int = FIRST_SEED,
+               **env_kwargs) -> dict:
+    """SR, AR, end reasons and hidden-step share of an oracle over seeded episodes.
 
-    ``oracle`` names one instead of ``planned``: ``"pid"``, ``"planned"`` or ``"pid-planned"`` (``PIDUnlessHidden``,
-    the teacher of ``data.collect --expert pid-planned``, towards the env's own goals); ``env_kwargs`` go to the env.
+    ``oracle``: ``"pid"`` (the state PID), ``"planned"`` (``PlannedOracle``) or ``"pid-planned"``
+    (``PIDUnlessHidden``, the teacher of ``data.collect --expert pid-planned``, towards the env's own goals);
+    ``env_kwargs`` go to the env.
     """
     env = gym.make(env_id, target_speed_mps=speed, **env_kwargs)
-    oracle = oracle or ("planned" if planned else "pid")
     agent = {"pid": StatePIDOracle, "planned": lambda: PlannedOracle(env),
              "pid-planned": lambda: PIDUnlessHidden(env)}[oracle]()
     hidden, steps, failed, returns, reasons = 0, 0, [], [], {}
@@ -103,22 +103,23 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED, help="seeds first-seed, first-seed + 1, ...")
     args = ap.parse_args()
     speeds = sorted(set(args.speeds) | {1.0})
-    kinds = {"pid": [False], "planned": [True], "both": [False, True]}[args.oracle]
-    cols = [(planned, v) for planned in kinds for v in speeds]
+    kinds = {"pid": ["pid"], "planned": ["planned"], "both": ["pid", "planned"]}[args.oracle]
+    label = {"pid": "PID", "planned": "planned"}
+    cols = [(oracle, v) for oracle in kinds for v in speeds]
     print(f"oracle episodes per figure: {args.episodes}, seeds {args.first_seed}–{args.first_seed + args.episodes - 1}")
     print("| scene | hidden % | levels | cover % | "
-          + " | ".join(f"SR {'planned' if pl else 'PID'} @ {v:.1f}" for pl, v in cols) + " |")
+          + " | ".join(f"SR {label[o]} @ {v:.1f}" for o, v in cols) + " |")
     print("|---|---:|---:|---:|" + "---:|" * len(cols))
     for env_id in args.env:
-        runs = {(pl, v): oracle_run(env_id, v, args.episodes, planned=pl, first_seed=args.first_seed)
-                for pl, v in cols}
+        runs = {(o, v): oracle_run(env_id, v, args.episodes, oracle=o, first_seed=args.first_seed)
+                for o, v in cols}
         base = runs[(kinds[0], 1.0)]
         srs = " | ".join(f"{runs[c]['SR']:.2f}" for c in cols)
         print(f"| {env_id} | {100 * base['hidden']:.1f} | {base['levels']} | {100 * base['cover']:.1f} | {srs} |",
               flush=True)
-        for (pl, v), r in runs.items():
+        for (o, v), r in runs.items():
             if r["failed"]:
-                print(f"<!-- {env_id} {'planned' if pl else 'PID'} at {v} m/s failed (seed, step, reason): "
+                print(f"<!-- {env_id} {label[o]} at {v} m/s failed (seed, step, reason): "
                       f"{r['failed']} -->", flush=True)
         if args.pictures:
             args.pictures.mkdir(parents=True, exist_ok=True)

@@ -1,5 +1,5 @@
-"""The planned oracle (scripts/planned_oracle.py's feasibility check): the paper's PID in the open, a planned path
-round obstacles; and the teacher built on it, the PID unless the target is hidden behind something."""
+"""The planned oracle (uc_evt_bench/planned_oracle.py; scripts/scene_table.py's feasibility check): the paper's PID in
+the open, a planned path round obstacles; and the teacher built on it, the PID unless the target is hidden."""
 
 import math
 from collections import deque
@@ -186,7 +186,7 @@ def _hidden_ahead(a, b):
 
 
 def _segment_to_path(p, start, path):
-    return [planned_oracle._segment_distance(p, u, v) for u, v in zip([start] + path[:-1], path)]
+    return [planned_oracle._segment_distance(p, u, v) for u, v in planned_oracle._legs(start, path)]
 
 
 def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
