@@ -3,16 +3,18 @@
 import csv
 import dataclasses
 import math
+import shutil
 
 import numpy as np
 import pytest
 import torch
 
+from uc_evt_bench.data.collect import CollectConfig, collect
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
 from uc_evt_bench.hievt.agap.replay import OfflineData
-from uc_evt_bench.hievt.agap.train import parse_args, this_machine, train
+from uc_evt_bench.hievt.agap.train import load_data, parse_args, this_machine, train
 from uc_evt_bench.runner.results import cpu_kind
 
 SMALL = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3)
@@ -177,3 +179,52 @@ def test_a_run_with_burn_in_samples_longer_windows(tmp_path, data):
     assert parse_args(["--burn-in", "4"]).cql.burn_in == 4
     with pytest.raises(ValueError, match="burn_in"):
         CQLConfig(burn_in=-1)
+
+
+def _episodes(steps: list[int], first_action: float) -> OfflineData:
+    """A hand-made dataset: one episode per entry of ``steps``; action rows count up from ``first_action``."""
+    rows = sum(t + 1 for t in steps)
+    starts = np.cumsum([0] + [t + 1 for t in steps[:-1]])
+    action = np.stack([first_action + np.arange(rows, dtype=np.float32)] * 2, axis=1)
+    return OfflineData(np.zeros((rows, 64, 64), np.uint8), np.zeros((rows, 4), np.float32),
+                       np.zeros(rows, np.float32), action, np.zeros(rows, np.float32), np.zeros(rows, bool),
+                       starts, np.asarray(steps))
+
+
+def test_several_datasets_are_concatenated_episode_by_episode():
+    a, b = _episodes([3, 2], first_action=0.0), _episodes([4], first_action=100.0)  # 7 rows, then 5
+    both = OfflineData.concatenate([a, b])
+    assert list(both.episode_start) == [0, 4, 7] and list(both.episode_steps) == [3, 2, 4]
+    assert both.total_steps == 9 and len(both.action) == 12
+    # windows of 2 transitions: episode 0 starts at 0, 1; episode 1 at 4; b's episode at 7, 8, 9
+    assert list(both.sequence_starts(2)) == [0, 1, 4, 7, 8, 9]
+    batch = both.sample(np.random.default_rng(0), np.array([7]), 1, 2)
+    assert batch.action[0, :, 0].tolist() == [100.0, 101.0]  # b's first rows, unchanged
+    assert OfflineData.concatenate([a]) is a
+    with pytest.raises(ValueError, match="at least one"):
+        OfflineData.concatenate([])
+
+
+def test_a_run_trains_on_several_datasets_and_records_them(tmp_path, tiny_root):
+    ids = ("test/flexibleroom/tiny-v0", "test/flexibleroom/second-v0")
+    collect(30, workers=1, dataset_id=ids[1], root=tmp_path, config=CollectConfig(env_kwargs={"max_steps": 30}),
+            progress=False)
+    shutil.copytree(tiny_root, tmp_path, dirs_exist_ok=True)  # both datasets under one root
+    cfg = _cfg(tmp_path, "both", dataset_id=list(ids), datasets_root=str(tmp_path), updates=2)
+    assert cfg.dataset_id == ids and cfg.dataset_ids == ids
+    data = load_data(cfg)
+    assert data.total_steps == 300 + 30 and len(data.episode_steps) == 5 + 1
+    run = train(cfg, progress=False)
+    assert load_policy(run / "policy.pt").training["config"]["dataset_id"] == ids
+    with pytest.raises(ValueError, match="dataset_id"):  # resuming on one of the two is another run
+        train(_cfg(tmp_path, "both", dataset_id=ids[0], datasets_root=str(tmp_path), updates=4), progress=False)
+
+
+def test_dataset_ids_are_checked_and_one_stays_a_string():
+    assert parse_args(["--dataset-id", "a/b-v0"]).dataset_id == "a/b-v0"
+    assert parse_args(["--dataset-id", "a/b-v0", "c/d-v0"]).dataset_id == ("a/b-v0", "c/d-v0")
+    assert TrainConfig(dataset_id=["a/b-v0"]).dataset_id == "a/b-v0"
+    with pytest.raises(ValueError, match="twice"):
+        TrainConfig(dataset_id=("a/b-v0", "a/b-v0"))
+    with pytest.raises(ValueError, match="Minari dataset id"):
+        TrainConfig(dataset_id=())

@@ -85,7 +85,8 @@ class CQLConfig:
 class TrainConfig:
     """One training run: data, budget, logging; ``agap`` and ``cql`` are the network and the algorithm."""
 
-    dataset_id: str = DEFAULT_DATASET_ID
+    # One Minari dataset id, or several (a tuple) to train on all their episodes together.
+    dataset_id: str | tuple[str, ...] = DEFAULT_DATASET_ID
     datasets_root: str | None = None  # Minari's datasets folder; None: $MINARI_DATASETS_PATH or ~/.minari/datasets
     run_dir: str = "runs/agap"  # log.csv, curves.png, checkpoint.pt, policy.pt
     updates: int = 20_000  # gradient updates in all
@@ -101,6 +102,19 @@ class TrainConfig:
     threads: int = 1  # torch intra-op threads: 1 is fastest on a shared 2-core machine (measured), 2 when idle
     agap: AGAPConfig = field(default_factory=AGAPConfig)
     cql: CQLConfig = field(default_factory=CQLConfig)
+
+    def __post_init__(self):
+        ids = (self.dataset_id,) if isinstance(self.dataset_id, str) else tuple(self.dataset_id)
+        if not ids or not all(isinstance(i, str) and i for i in ids):
+            raise ValueError(f"dataset_id must be a Minari dataset id or a list of them, got {self.dataset_id!r}")
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"dataset_id lists a dataset twice: {list(ids)}")
+        # one id stays a string, so runs and policy files from before several were allowed compare equal
+        object.__setattr__(self, "dataset_id", ids[0] if len(ids) == 1 else ids)
+
+    @property
+    def dataset_ids(self) -> tuple[str, ...]:
+        return (self.dataset_id,) if isinstance(self.dataset_id, str) else self.dataset_id
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -87,6 +87,22 @@ class OfflineData:
                    np.concatenate(rew), np.concatenate(term), np.asarray(starts), np.asarray(steps),
                    np.concatenate(teacher))
 
+    @classmethod
+    def concatenate(cls, parts: list["OfflineData"]) -> "OfflineData":
+        """The parts' episodes one after the other (each part's episode starts offset by the rows before it)."""
+        if not parts:
+            raise ValueError("concatenate needs at least one dataset")
+        if len(parts) == 1:
+            return parts[0]
+        sides = {p.grey.shape[1:] for p in parts}
+        if len(sides) != 1:
+            raise ValueError(f"the datasets' masks differ in size: {sorted(sides)}")
+        offsets = np.cumsum([0] + [len(p.action) for p in parts[:-1]])
+        cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+        return cls(cat("grey"), cat("goal_box"), cat("iou"), cat("action"), cat("reward"), cat("terminated"),
+                   np.concatenate([p.episode_start + o for p, o in zip(parts, offsets)]), cat("episode_steps"),
+                   cat("teacher"))
+
     @property
     def total_steps(self) -> int:
         return int(self.episode_steps.sum())

@@ -49,8 +49,11 @@ def this_machine() -> dict:
 
 
 def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
+    """The run's dataset, or its datasets' episodes one after the other."""
     with datasets_root(cfg.datasets_root):
-        return OfflineData.from_minari(minari.load_dataset(cfg.dataset_id), progress=progress, reward=cfg.cql.reward)
+        return OfflineData.concatenate([
+            OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward)
+            for i in cfg.dataset_ids])
 
 
 def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = True) -> Path:
@@ -171,6 +174,10 @@ class _CSVLog:
 def _add_fields(p: argparse.ArgumentParser, cls, prefix: str = "") -> None:
     for f in dataclasses.fields(cls):
         if f.name in ("agap", "cql"):
+            continue
+        if f.name == "dataset_id":
+            p.add_argument("--dataset-id", nargs="+", default=[f.default], dest="dataset_id",
+                           help=f"one Minari dataset id, or several to train on together (default {f.default})")
             continue
         default = f.default
         kind = {bool: lambda s: s.lower() in ("1", "true", "yes"), type(None): str}.get(type(default), type(default))
