@@ -143,8 +143,11 @@ def test_a_half_precision_file_is_half_the_size_and_acts_like_its_rounded_weight
 def test_burn_in_splits_off_the_first_observations(data):
     starts = data.sequence_starts(8 + 3)
     batch = data.sample(np.random.default_rng(1), starts, 5, 8 + 3)
-    (grey, goal_box), rest = batch.split_burn_in(3)
-    assert grey.shape == (5, 3, 64, 64) and goal_box.shape == (5, 3, 4)
+    head, rest = batch.split_burn_in(3)
+    grey, goal_box = head.grey, head.goal_box
+    assert grey.shape == (5, 3, 64, 64) and goal_box.shape == (5, 3, 4) and head.seen_box.shape == (5, 3, 4)
+    assert head.action.shape == (5, 0, 2)  # the burn-in's observations carry no transitions
+    assert torch.equal(rest.seen_weight, batch.seen_weight[:, 3:])
     assert rest.grey.shape == (5, 9, 64, 64) and rest.action.shape == (5, 8, 2) and rest.iou.shape == (5, 9)
     # the sequence starts at the window's 4th observation, with its transition
     assert torch.equal(rest.grey[:, 0], batch.grey[:, 3]) and torch.equal(rest.action[:, 0], batch.action[:, 3])

@@ -10,6 +10,7 @@ from uc_evt_bench.data import DEFAULT_DATASET_ID
 GOAL_INPUTS = ("image", "vector", "none")
 MASK_INPUTS = ("categories", "target")
 REWARDS = ("iou", "polar")
+MEMORY_INPUTS = ("none", "last-seen")
 
 
 @dataclass(frozen=True)
@@ -31,12 +32,18 @@ class AGAPConfig:
     # by it and acting divides the actor's by it (clipped to the env's [-1, 1]), so below 1 the tanh-squashed actor
     # reaches the teacher's full-rate commands at a finite mean. 1: the paper's (the actor's ±1 is the env's).
     action_scale: float = 1.0
+    # Not in the paper: "last-seen" adds a third plane, the target's box in the last mask that showed it, at a
+    # value that halves every ``inputs.SEEN_HALF_LIFE`` steps since (``inputs.last_seen``): a memory of where the
+    # target went that does not hang on the LSTM, whose training windows are 20 steps. "none": the paper's input.
+    memory_input: str = "none"
 
     def __post_init__(self):
         if self.goal_input not in GOAL_INPUTS:
             raise ValueError(f"goal_input must be one of {GOAL_INPUTS}, got {self.goal_input!r}")
         if self.mask_input not in MASK_INPUTS:
             raise ValueError(f"mask_input must be one of {MASK_INPUTS}, got {self.mask_input!r}")
+        if self.memory_input not in MEMORY_INPUTS:
+            raise ValueError(f"memory_input must be one of {MEMORY_INPUTS}, got {self.memory_input!r}")
         if not 0.5 <= self.action_scale <= 1.0:
             raise ValueError(f"action_scale must be in [0.5, 1] (the actor's ±1 as a share of the env's), "
                              f"got {self.action_scale!r}")

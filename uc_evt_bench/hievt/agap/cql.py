@@ -44,13 +44,13 @@ class CQLSAC:
                              f"got {batch.action.shape[1]}")
         state = None
         if cfg.burn_in:  # the LSTM state after the burn-in observations, which the losses do not see
-            (grey, goal_box), batch = batch.split_burn_in(cfg.burn_in)
+            head, batch = batch.split_burn_in(cfg.burn_in)
             with torch.no_grad():
-                x, goal = network_input(self.agap.goal_input, grey, goal_box, self.agap.mask_input)
+                x, goal = self._input(head)
                 _, _, state = self.trunk(x, goal=goal)
         if self.agap.action_scale != 1.0:  # the teacher's commands in the actor's units (the burn-in's unused)
             batch = dataclasses.replace(batch, action=batch.action * self.agap.action_scale)
-        x, goal = network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input)
+        x, goal = self._input(batch)
         z, h, _ = self.trunk(x, state, goal=goal)
         predicted_iou = self.trunk.aligner.reward_head(z).squeeze(-1)
         hs, hn = h[:, :-1], h[:, 1:].detach()
@@ -97,6 +97,13 @@ class CQLSAC:
         return {"bellman": bellman.item(), "cql": conservative.item(), "aux_mse": aux.item(),
                 "actor": actor.item(), "alpha": alpha.item(), "q_data": q_data.mean().item(),
                 "entropy": -logp.mean().item()}
+
+    def _input(self, batch: SequenceBatch):
+        """The trunk's input for a batch's observations, as the network config says."""
+        if self.agap.memory_input == "last-seen" and batch.seen is None:
+            raise ValueError("memory_input 'last-seen' needs batches with the last-seen boxes (OfflineData.sample)")
+        seen = batch.seen if self.agap.memory_input == "last-seen" else None
+        return network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input, seen)
 
     _MODULES = ("trunk", "actor", "critic", "critic_target", "critic_opt", "actor_opt", "alpha_opt")
 

@@ -1,4 +1,5 @@
-"""Observation → network input: the mask as one grey plane and the goal box drawn as a second plane.
+"""Observation → network input: the mask as one grey plane and the goal box drawn as a second plane (and, with
+``memory_input="last-seen"``, the target's last-seen box as a third).
 
 The paper feeds the VFM mask and the spatial goal "at image level" to the aligner. The mask's colours are
 fixed per category (target white), so one luminance plane keeps them apart at a third of the memory: the
@@ -14,6 +15,8 @@ import torch
 
 GREY_WEIGHTS = (77, 150, 29)  # BT.601 luma in 1/256ths: white stays exactly 255
 TARGET_GREY = 255  # the target's grey level; with mask_input "target" the plane is 1 there and 0 elsewhere
+SEEN_HALF_LIFE = 20  # steps (2 s at the env's 10 Hz) over which the last-seen plane's value halves
+NO_BOX = (0.0, 0.0, 0.0, 0.0)  # the last-seen box before the target was first seen: a plane of zeros
 
 
 def grey(mask: np.ndarray) -> np.ndarray:
@@ -48,18 +51,81 @@ def mask_plane(grey_masks: torch.Tensor, mask_input: str = "categories") -> torc
     return grey_masks.float() / 255.0
 
 
+def target_boxes(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T, S, S) uint8 grey masks → each frame's target box (T, 4) float32 (cx, cy, w, h), normalised to the
+    pixels' edges so that :func:`goal_plane` of it covers exactly the target's bounding pixels, and (T,) bool:
+    the frame shows the target (its box is ``NO_BOX`` otherwise)."""
+    target = grey_masks == TARGET_GREY
+    size = np.float32(grey_masks.shape[-1])
+    boxes = np.zeros((len(grey_masks), 4), np.float32)
+    seen = target.any(axis=(1, 2))
+    for axis, (c, w) in ((1, (0, 2)), (2, (1, 3))):  # x: any over the rows; y: any over the columns
+        hit = target.any(axis=axis)[seen]  # (n, S): which columns (rows) hold target pixels
+        first = hit.argmax(axis=1).astype(np.float32)
+        last = (hit.shape[1] - hit[:, ::-1].argmax(axis=1)).astype(np.float32)  # one past the last
+        boxes[seen, c] = (first + last) / np.float32(2) / size
+        boxes[seen, w] = (last - first) / size
+    return boxes, seen
+
+
+def seen_weight(age: np.ndarray) -> np.ndarray:
+    """The last-seen plane's value after ``age`` steps without the target (0: seen now): 1 halving every
+    ``SEEN_HALF_LIFE`` steps; an infinite age (never seen) gives 0."""
+    return np.exp2(-np.asarray(age, np.float32) / np.float32(SEEN_HALF_LIFE)).astype(np.float32)
+
+
+def last_seen(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One episode's (T, S, S) grey masks → per frame the box of the last frame up to it that showed the target
+    (T, 4) and the plane's value (T,) from the steps since (:func:`seen_weight`; 0 until it is first seen)."""
+    boxes, seen = target_boxes(grey_masks)
+    index = np.where(seen, np.arange(len(seen)), -1)
+    last = np.maximum.accumulate(index) if len(index) else index  # the last frame with the target, or -1
+    ever = last >= 0
+    out = np.zeros_like(boxes)
+    out[ever] = boxes[last[ever]]
+    age = np.where(ever, np.arange(len(seen)) - last, np.inf)
+    return out, seen_weight(age)
+
+
+class LastSeen:
+    """:func:`last_seen` one frame at a time, for acting: ``reset()`` at an episode start, then ``update(grey)``
+    each step returns (box, value) as the training data have them."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self.box, self.age = NO_BOX, np.inf
+
+    def update(self, grey_mask: np.ndarray) -> tuple[tuple[float, ...], np.float32]:
+        boxes, seen = target_boxes(grey_mask[None])
+        if seen[0]:
+            self.box, self.age = tuple(boxes[0]), 0
+        else:
+            self.age += 1
+        return self.box, seen_weight(self.age)
+
+
 def planes(grey_masks: torch.Tensor, boxes: torch.Tensor, mask_input: str = "categories") -> torch.Tensor:
     """(..., S, S) uint8 grey masks and (..., 4) goal boxes → (..., 2, S, S) float input in [0, 1]."""
     size = grey_masks.shape[-1]
     return torch.stack([mask_plane(grey_masks, mask_input), goal_plane(boxes.float(), size)], dim=-3)
 
 
-def network_input(goal_input: str, grey_masks: torch.Tensor, boxes: torch.Tensor, mask_input: str = "categories"):
+def network_input(goal_input: str, grey_masks: torch.Tensor, boxes: torch.Tensor, mask_input: str = "categories",
+                  seen: tuple[torch.Tensor, torch.Tensor] | None = None):
     """The trunk's (planes, goal vector or None) for ``AGAPConfig.goal_input``: "image" draws the goal as a plane,
-    "vector" passes the box's numbers beside a mask-only plane, "none" drops the goal."""
+    "vector" passes the box's numbers beside a mask-only plane, "none" drops the goal. ``seen``: the last-seen
+    boxes (..., 4) and values (...), drawn as a last plane (``memory_input="last-seen"``); None: no such plane."""
     if goal_input == "image":
-        return planes(grey_masks, boxes, mask_input), None
-    return mask_plane(grey_masks, mask_input).unsqueeze(-3), (boxes.float() if goal_input == "vector" else None)
+        x, goal = planes(grey_masks, boxes, mask_input), None
+    else:
+        x, goal = mask_plane(grey_masks, mask_input).unsqueeze(-3), (boxes.float() if goal_input == "vector" else None)
+    if seen is not None:
+        seen_box, value = seen
+        memory = goal_plane(seen_box.float(), grey_masks.shape[-1]) * value.float()[..., None, None]
+        x = torch.cat([x, memory.unsqueeze(-3)], dim=-3)
+    return x, goal
 
 
 @functools.lru_cache(maxsize=16)
@@ -69,15 +135,21 @@ def _cached_goal_plane(box: tuple[float, ...], size: int) -> np.ndarray:
     return plane
 
 
-def network_input_np(goal_input: str, mask: np.ndarray, box, mask_input: str = "categories"):
+def network_input_np(goal_input: str, mask: np.ndarray, box, mask_input: str = "categories", seen=None,
+                     grey_mask: np.ndarray | None = None):
     """:func:`network_input` of one env mask in NumPy (the control-loop path): (P, S, S) float32 planes and a
-    (4,) float32 goal vector or None; the same pixels and numbers as the torch version."""
+    (4,) float32 goal vector or None; the same pixels and numbers as the torch version. ``seen``: one last-seen
+    (box, value), or None; ``grey_mask``: the mask's :func:`grey`, if the caller has it already."""
     size, image_goal = mask.shape[0], goal_input == "image"
-    x = np.empty((2 if image_goal else 1, size, size), np.float32)
+    g = grey(mask) if grey_mask is None else grey_mask
+    x = np.empty((1 + image_goal + (seen is not None), size, size), np.float32)
     if mask_input == "target":
-        x[0] = grey(mask) == TARGET_GREY
+        x[0] = g == TARGET_GREY
     else:
-        np.divide(grey(mask), np.float32(255.0), out=x[0], dtype=np.float32)
+        np.divide(g, np.float32(255.0), out=x[0], dtype=np.float32)
+    if seen is not None:
+        seen_box, value = seen
+        np.multiply(goal_plane_np(seen_box, size), np.float32(value), out=x[-1])
     if not image_goal:
         return x, (np.asarray(box, dtype=np.float32) if goal_input == "vector" else None)
     # The goal stays put for many steps: drawing its plane once per goal saves ~8 % of a control step.

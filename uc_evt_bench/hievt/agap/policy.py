@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
-from uc_evt_bench.hievt.agap.inputs import grey, network_input, network_input_np
+from uc_evt_bench.hievt.agap.inputs import LastSeen, grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor, channels_last
 from uc_evt_bench.hievt.agap.storage import stored_state, widened_state
 
@@ -31,19 +31,23 @@ class AGAPPolicy:
 
     def reset(self) -> None:
         self._state = None
+        self._last_seen = LastSeen() if self.cfg.memory_input == "last-seen" else None
 
     @torch.inference_mode()
     def act(self, mask: np.ndarray, goal_box, deterministic: bool = True) -> np.ndarray:
         """``mask``: the env's (S, S, 3) uint8 mask; ``goal_box``: the spatial goal (cx, cy, w, h), normalised."""
-        goal_input = self.cfg.goal_input
+        goal_input, g = self.cfg.goal_input, grey(mask)
+        seen = None if self._last_seen is None else self._last_seen.update(g)
         if not deterministic:
-            x, goal = network_input(goal_input, torch.from_numpy(grey(mask))[None, None],
-                                    torch.as_tensor(goal_box, dtype=torch.float32)[None, None], self.cfg.mask_input)
+            seen_t = None if seen is None else (torch.tensor(seen[0])[None, None], torch.tensor(seen[1])[None, None])
+            x, goal = network_input(goal_input, torch.from_numpy(g)[None, None],
+                                    torch.as_tensor(goal_box, dtype=torch.float32)[None, None], self.cfg.mask_input,
+                                    seen_t)
             _, h, self._state = self.trunk(x, self._state, goal)
             action, _ = self.actor(h[0, 0], deterministic=False)
             return self._env_command(action.numpy())
         # The control-loop path: one frame, the actor's mode, no log-probability.
-        x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input)
+        x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input, seen, grey_mask=g)
         goal = None if goal is None else torch.from_numpy(goal)[None]
         z = self.trunk.aligner(channels_last(torch.from_numpy(x)[None]), goal)
         h, self._state = self.trunk.lstm(z[None], self._state)

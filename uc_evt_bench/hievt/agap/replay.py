@@ -10,7 +10,7 @@ import torch
 from tqdm import tqdm
 
 from uc_evt_bench.hievt.agap.config import REWARDS
-from uc_evt_bench.hievt.agap.inputs import grey
+from uc_evt_bench.hievt.agap.inputs import grey, last_seen
 from uc_evt_bench.task.reward import tracking_reward
 
 
@@ -37,26 +37,46 @@ class SequenceBatch:
     reward: torch.Tensor  # (B, L) IoU after each action (equation 4)
     terminated: torch.Tensor  # (B, L) bool
     teacher: torch.Tensor  # (B, L) bool: the action is the teacher's own, not one of its random bursts
+    # The target's last-seen box (B, L + 1, 4) and its plane's value (B, L + 1) (``inputs.last_seen``), for
+    # ``memory_input="last-seen"``; None where a batch is made without them.
+    seen_box: torch.Tensor | None = None
+    seen_weight: torch.Tensor | None = None
 
-    def split_burn_in(self, n: int) -> tuple[tuple[torch.Tensor, torch.Tensor], "SequenceBatch"]:
-        """The first ``n`` observations' (masks, goal boxes), to burn the LSTM in on, and the batch of the last
-        L - n transitions, whose first observation follows them."""
+    @property
+    def seen(self) -> tuple[torch.Tensor, torch.Tensor] | None:
+        return None if self.seen_box is None else (self.seen_box, self.seen_weight)
+
+    def split_burn_in(self, n: int) -> tuple["SequenceBatch", "SequenceBatch"]:
+        """The first ``n`` observations (as a batch of observations alone: its per-transition fields are empty),
+        to burn the LSTM in on, and the batch of the last L - n transitions, whose first observation follows
+        them."""
         if not 0 <= n < self.action.shape[1]:
             raise ValueError(f"burn-in of {n} observations needs sequences of more transitions, "
                              f"got {self.action.shape[1]}")
-        rest = {f.name: getattr(self, f.name)[:, n:] for f in fields(self)}
-        return (self.grey[:, :n], self.goal_box[:, :n]), SequenceBatch(**rest)
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        head = {k: None if v is None else v[:, :n] for k, v in values.items()}
+        rest = {k: None if v is None else v[:, n:] for k, v in values.items()}
+        head.update({k: v[:, :0] for k, v in values.items() if k in _PER_TRANSITION})
+        return SequenceBatch(**head), SequenceBatch(**rest)
+
+
+_PER_TRANSITION = ("action", "reward", "terminated", "teacher")
 
 
 class OfflineData:
     """All episodes concatenated; per-observation arrays, with a zero pad where the last observation has no action."""
 
     def __init__(self, grey_masks, goal_box, iou, action, reward, terminated, episode_start, episode_steps,
-                 teacher=None):
+                 teacher=None, seen_box=None, seen_weight=None):
         self.grey, self.goal_box, self.iou = grey_masks, goal_box, iou
         self.action, self.reward, self.terminated = action, reward, terminated
         self.teacher = np.ones(len(action), bool) if teacher is None else teacher
         self.episode_start, self.episode_steps = episode_start, episode_steps
+        if seen_box is None:  # from the masks, episode by episode (about 1 s per 100 k steps)
+            parts = [last_seen(grey_masks[s:s + t + 1]) for s, t in zip(episode_start, episode_steps)]
+            seen_box = np.concatenate([b for b, _ in parts]) if parts else np.zeros((0, 4), np.float32)
+            seen_weight = np.concatenate([w for _, w in parts]) if parts else np.zeros(0, np.float32)
+        self.seen_box, self.seen_weight = seen_box, seen_weight
 
     @classmethod
     def from_minari(cls, ds: minari.MinariDataset, progress: bool = False, reward: str = "iou") -> "OfflineData":
@@ -101,7 +121,7 @@ class OfflineData:
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
         return cls(cat("grey"), cat("goal_box"), cat("iou"), cat("action"), cat("reward"), cat("terminated"),
                    np.concatenate([p.episode_start + o for p, o in zip(parts, offsets)]), cat("episode_steps"),
-                   cat("teacher"))
+                   cat("teacher"), cat("seen_box"), cat("seen_weight"))
 
     @property
     def total_steps(self) -> int:
@@ -125,4 +145,5 @@ class OfflineData:
         return SequenceBatch(torch.from_numpy(self.grey[obs]), torch.from_numpy(self.goal_box[obs]),
                              torch.from_numpy(self.iou[obs]), torch.from_numpy(self.action[tr]),
                              torch.from_numpy(self.reward[tr]), torch.from_numpy(self.terminated[tr]),
-                             torch.from_numpy(self.teacher[tr]))
+                             torch.from_numpy(self.teacher[tr]), torch.from_numpy(self.seen_box[obs]),
+                             torch.from_numpy(self.seen_weight[obs]))

@@ -1,0 +1,118 @@
+"""The last-seen plane (``memory_input="last-seen"``): hand-worked boxes and values, the same plane offline and
+online, shifted with its mask, and a policy that reads it on the control-loop path as in training."""
+
+import numpy as np
+import pytest
+import torch
+
+from uc_evt_bench.hievt.agap.augment import random_shift
+from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig
+from uc_evt_bench.hievt.agap.cql import CQLSAC
+from uc_evt_bench.hievt.agap.inputs import (LastSeen, goal_plane_np, last_seen, network_input, network_input_np,
+                                            target_boxes)
+from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
+from uc_evt_bench.hievt.agap.policy import AGAPPolicy
+
+MEMORY = AGAPConfig(memory_input="last-seen")
+
+
+@pytest.fixture(scope="module")
+def data(tiny_root):
+    import minari
+
+    from uc_evt_bench.data.dataset import datasets_root
+    from uc_evt_bench.hievt.agap.replay import OfflineData
+
+    with datasets_root(tiny_root):
+        return OfflineData.from_minari(minari.load_dataset("test/flexibleroom/tiny-v0"))
+
+
+def _frames():
+    """Five 8 × 8 grey masks: none, a target over rows 2-3 and columns 1-4, none, a pixel at row 0 column 7, none."""
+    g = np.zeros((5, 8, 8), np.uint8)
+    g[:, 6, :] = 110  # an obstacle row, never the target
+    g[1, 2:4, 1:5] = 255
+    g[3, 0, 7] = 255
+    return g
+
+
+def test_the_target_box_covers_exactly_its_pixels():
+    boxes, seen = target_boxes(_frames())
+    assert seen.tolist() == [False, True, False, True, False]
+    # columns 1..4 → cx (1 + 5) / 2 / 8, w 4 / 8; rows 2..3 → cy (2 + 4) / 2 / 8, h 2 / 8
+    assert boxes[1].tolist() == [0.375, 0.375, 0.5, 0.25]
+    assert boxes[3].tolist() == [0.9375, 0.0625, 0.125, 0.125]
+    assert boxes[0].tolist() == [0.0, 0.0, 0.0, 0.0]
+    for k in (1, 3):
+        assert np.array_equal(goal_plane_np(boxes[k], 8), (_frames()[k] == 255).astype(np.float32))
+
+
+def test_the_last_seen_box_is_held_and_its_value_halves_every_20_steps():
+    boxes, value = last_seen(_frames())
+    assert boxes[0].tolist() == [0.0, 0.0, 0.0, 0.0] and value[0] == 0.0  # not seen yet
+    assert boxes[2].tolist() == boxes[1].tolist() == [0.375, 0.375, 0.5, 0.25]
+    assert value[1] == 1.0 and value[3] == 1.0
+    assert value[2] == value[4] == np.float32(2 ** (-1 / 20))  # one step since: 0.9659
+    many = np.zeros((41, 8, 8), np.uint8)
+    many[0, 4, 4] = 255
+    _, v = last_seen(many)
+    assert v[20] == np.float32(0.5) and v[40] == np.float32(0.25)
+
+
+def test_acting_tracks_the_same_boxes_and_values_as_the_data():
+    tracker, (boxes, value) = LastSeen(), last_seen(_frames())
+    for k, g in enumerate(_frames()):
+        box, v = tracker.update(g)
+        assert list(box) == boxes[k].tolist() and v == value[k]
+    tracker.reset()
+    assert tracker.update(_frames()[0]) == ((0.0, 0.0, 0.0, 0.0), 0.0)
+
+
+def test_the_last_seen_box_moves_with_its_mask_and_an_unseen_target_stays_a_blank_plane(data):
+    batch = data.sample(np.random.default_rng(0), data.sequence_starts(8), 16, 8)
+    batch.seen_weight[0, :3] = 0.0  # the first sequence's first frames: the target not seen yet
+    batch.seen_box[0, :3] = 0.0
+    shifted = random_shift(batch, 3, torch.Generator().manual_seed(1))
+    goal_moved = (shifted.goal_box - batch.goal_box)[:, :, None, :2]
+    seen = batch.seen_weight > 0
+    assert torch.allclose((shifted.seen_box - batch.seen_box)[seen][:, :2], goal_moved[:, :, 0][seen])
+    assert torch.equal(shifted.seen_box[0, :3], torch.zeros(3, 4))
+    assert torch.equal(shifted.seen_weight, batch.seen_weight)
+
+
+def test_a_memory_policy_acts_on_the_control_loop_as_in_training(data):
+    torch.manual_seed(0)
+    trunk, actor = RecurrentTrunk(MEMORY).eval(), TanhGaussianActor(MEMORY).eval()
+    assert trunk.aligner.cnn[0].in_channels == 3
+    policy = AGAPPolicy(MEMORY, trunk, actor)
+    frames = data.grey[:30].copy()
+    frames[10:20][frames[10:20] == 255] = 0  # the target gone for ten steps
+    masks = np.repeat(frames[:, :, :, None], 3, axis=-1)
+    box = (0.5, 0.55, 0.1, 0.3)
+    fast = [policy.act(m, box) for m in masks]
+    seen_box, value = last_seen(frames)
+    assert value[9] == 1.0 and value[19] == np.float32(2 ** (-10 / 20)) and (seen_box[19] == seen_box[9]).all()
+    x, _ = network_input("image", torch.from_numpy(frames)[None], torch.tensor([box] * 30)[None],
+                         seen=(torch.from_numpy(seen_box)[None], torch.from_numpy(value)[None]))
+    state = None
+    for k in range(30):  # step by step, as the existing fast-path test does
+        with torch.no_grad():
+            _, h, state = trunk(x[:, k:k + 1], state)
+            slow, _ = actor(h[0, 0], deterministic=True)
+        assert np.array_equal(fast[k], slow.numpy()), k
+    one, _ = network_input_np("image", masks[5], box, seen=(tuple(seen_box[5]), value[5]))
+    assert np.array_equal(one, x[0, 5].numpy()) and one.shape == (3, 64, 64)
+    assert np.array_equal(one[2], goal_plane_np(seen_box[5], 64) * value[5])
+
+
+def test_a_memory_network_trains_and_refuses_batches_without_the_boxes(data):
+    cql = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3, burn_in=2)
+    algo = CQLSAC(MEMORY, cql, seed=0)
+    batch = data.sample(np.random.default_rng(0), data.sequence_starts(10), 4, 10)
+    before = algo.trunk.aligner.cnn[0].weight[:, 2].clone()
+    assert np.isfinite(algo.update(batch)["bellman"])
+    assert not torch.equal(algo.trunk.aligner.cnn[0].weight[:, 2], before)  # the memory plane's filters learn
+    with pytest.raises(ValueError, match="last-seen"):
+        algo.update(type(batch)(**{**batch.__dict__, "seen_box": None, "seen_weight": None}))
+    with pytest.raises(ValueError, match="memory_input"):
+        AGAPConfig(memory_input="lstm")
