@@ -100,9 +100,11 @@ class CQLSAC:
 
     def _input(self, batch: SequenceBatch):
         """The trunk's input for a batch's observations, as the network config says."""
-        if self.agap.memory_input == "last-seen" and batch.seen is None:
-            raise ValueError("memory_input 'last-seen' needs batches with the last-seen boxes (OfflineData.sample)")
-        seen = batch.seen if self.agap.memory_input == "last-seen" else None
+        seen = None
+        if self.agap.memory_input == "last-seen":
+            if batch.seen is None:
+                raise ValueError("memory_input 'last-seen' needs batches with the last-seen boxes (OfflineData.sample)")
+            seen = batch.seen
         return network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input, seen)
 
     _MODULES = ("trunk", "actor", "critic", "critic_target", "critic_opt", "actor_opt", "alpha_opt")
