@@ -68,6 +68,24 @@ def target_boxes(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return boxes, seen
 
 
+def target_box(grey_mask: np.ndarray) -> tuple[float, ...] | None:
+    """:func:`target_boxes` of one (S, S) frame, for acting: its box as a tuple, or None where it shows no target.
+    Each axis is reduced once, so it costs a third of the batched version's call on one frame; the same float32
+    operations, so the same numbers."""
+    target = grey_mask == TARGET_GREY
+    cols = target.any(axis=0)
+    if not cols.any():
+        return None
+    rows = target.any(axis=1)
+    size, two = np.float32(grey_mask.shape[-1]), np.float32(2)
+    box = [0.0] * 4
+    for hit, (c, w) in ((cols, (0, 2)), (rows, (1, 3))):
+        first = np.float32(hit.argmax())
+        last = np.float32(len(hit) - hit[::-1].argmax())  # one past the last
+        box[c], box[w] = float((first + last) / two / size), float((last - first) / size)
+    return tuple(box)
+
+
 def seen_weight(age: np.ndarray) -> np.ndarray:
     """The last-seen plane's value after ``age`` steps without the target (0: seen now): 1 halving every
     ``SEEN_HALF_LIFE`` steps; an infinite age (never seen) gives 0."""
@@ -98,9 +116,9 @@ class LastSeen:
         self.box, self.age = NO_BOX, np.inf
 
     def update(self, grey_mask: np.ndarray) -> tuple[tuple[float, ...], np.float32]:
-        boxes, seen = target_boxes(grey_mask[None])
-        if seen[0]:
-            self.box, self.age = tuple(boxes[0]), 0
+        box = target_box(grey_mask)
+        if box is not None:
+            self.box, self.age = box, 0
         else:
             self.age += 1
         return self.box, seen_weight(self.age)
