@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
-from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, network_input, network_input_np
+from uc_evt_bench.hievt.agap.inputs import goal_plane, goal_plane_np, grey, last_seen, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_control_policy, load_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
@@ -47,13 +47,18 @@ def test_fast_path_equals_the_training_forward_pass(goal_input, mask_input):
     policy = _policy(goal_input, mask_input)
     rng = np.random.default_rng(1)
     masks = (rng.random((12, 64, 64, 3)) * 255).astype(np.uint8)
+    masks[:4, 20:30, 30:36] = 255  # the target in view for four steps, then gone (the last-seen plane fades)
     boxes = [(0.5, 0.55, 0.1, 0.3 + 0.02 * k) for k in range(12)]
     policy.reset()
     fast = [policy.act(m, b) for m, b in zip(masks, boxes)]
     policy.reset()
-    for m, b, a in zip(masks, boxes, fast):
+    # the shipped policy reads the last-seen plane too (memory_input "last-seen"): the data's boxes and values
+    seen_box, seen_value = last_seen(grey(masks))
+    for k, (m, b, a) in enumerate(zip(masks, boxes, fast)):
+        seen = None if policy.cfg.memory_input == "none" else (torch.from_numpy(seen_box[k])[None, None],
+                                                                torch.from_numpy(seen_value[k:k + 1])[None])
         x, goal = network_input(goal_input, torch.from_numpy(grey(m))[None, None],
-                                torch.tensor(b, dtype=torch.float32)[None, None], mask_input)
+                                torch.tensor(b, dtype=torch.float32)[None, None], mask_input, seen)
         with torch.no_grad():
             _, h, policy._state = policy.trunk(x, policy._state, goal)
             slow, _ = policy.actor(h[0, 0], deterministic=True)

@@ -68,14 +68,15 @@ def test_hievt_1m75_is_the_paper_sized_run(aligner):
     assert HIEVTPaperSizeAgent(aligner=aligner).policy.cfg == load_policy(NO_ACTION_SCALE_WEIGHTS).cfg
 
 
-def test_hievt_is_the_scaled_run_at_its_chosen_update(aligner):
+def test_hievt_is_the_scaled_run_with_the_memory_plane_at_its_chosen_update(aligner):
     from uc_evt_bench.hievt.agap.policy import load_policy
 
     made = load_policy(DEFAULT_WEIGHTS).training
-    assert made["update"] == 7000 and made["config"]["agap"]["action_scale"] == 0.9
+    assert made["update"] == 6000 and made["config"]["agap"]["action_scale"] == 0.9
+    assert made["config"]["agap"]["memory_input"] == "last-seen"
     assert made["config"]["cql"]["shift_px"] == 4 and made["machines"][0]["cpu"].startswith("AMD EPYC")
     agent = HIEVTAgent(aligner=aligner)
-    assert agent.policy.cfg.action_scale == 0.9
+    assert agent.policy.cfg.action_scale == 0.9 and agent.policy.cfg.memory_input == "last-seen"
     # a full-rate turn: the actor's tanh stays below 1, so divided by 0.9 and clipped it reaches the env's ±1
     assert agent.policy._env_command(np.array([0.95, -0.93], np.float32)).tolist() == pytest.approx([1.0, -1.0])
 
