@@ -9,7 +9,7 @@ from uc_evt_bench.hievt.agap.augment import random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.inputs import (LastSeen, goal_plane_np, last_seen, network_input, network_input_np,
-                                            target_box, target_boxes)
+                                            target_boxes)
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 
@@ -47,17 +47,18 @@ def test_the_target_box_covers_exactly_its_pixels():
         assert np.array_equal(goal_plane_np(boxes[k], 8), (_frames()[k] == 255).astype(np.float32))
 
 
-def test_the_one_frame_box_search_gives_the_batched_numbers():
-    assert target_box(_frames()[1]) == (0.375, 0.375, 0.5, 0.25) and target_box(_frames()[0]) is None
+def test_acting_finds_the_batched_boxes_to_the_bit_on_random_frames():
     rng = np.random.default_rng(0)
-    frames = np.zeros((200, 84, 84), np.uint8)
-    for g in frames[1:]:  # the first stays empty
+    frames = np.zeros((200, 84, 84), np.uint8)  # 84: not a power of two, so the quotients round
+    for g in frames[1::2]:  # every other frame shows a target
         (y0, y1), (x0, x1) = np.sort(rng.integers(0, 85, (2, 2)), axis=1)
         g[y0:y1 + 1, x0:x1 + 1] = 255
         g[rng.integers(0, 84, 3), rng.integers(0, 84, 3)] = rng.choice([110, 255], 3)
-    boxes, seen = target_boxes(frames)
-    for g, b, s in zip(frames, boxes, seen):
-        assert target_box(g) == (tuple(b.tolist()) if s else None)
+    boxes, value = last_seen(frames)
+    tracker = LastSeen()
+    for g, b, v in zip(frames, boxes, value):
+        box, w = tracker.update(g)
+        assert box == tuple(b.tolist()) and w == v
 
 
 def test_the_last_seen_box_is_held_and_its_value_halves_every_20_steps():

@@ -13,6 +13,8 @@ import functools
 import numpy as np
 import torch
 
+from uc_evt_bench.world.camera import box_of
+
 GREY_WEIGHTS = (77, 150, 29)  # BT.601 luma in 1/256ths: white stays exactly 255
 TARGET_GREY = 255  # the target's grey level; with mask_input "target" the plane is 1 there and 0 elsewhere
 SEEN_HALF_LIFE = 20  # steps (2 s at the env's 10 Hz) over which the last-seen plane's value halves
@@ -68,24 +70,6 @@ def target_boxes(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return boxes, seen
 
 
-def target_box(grey_mask: np.ndarray) -> tuple[float, ...] | None:
-    """:func:`target_boxes` of one (S, S) frame, for acting: its box as a tuple, or None where it shows no target.
-    Each axis is reduced once, so it costs a third of the batched version's call on one frame; the same float32
-    operations, so the same numbers."""
-    target = grey_mask == TARGET_GREY
-    cols = target.any(axis=0)
-    if not cols.any():
-        return None
-    rows = target.any(axis=1)
-    size, two = np.float32(grey_mask.shape[-1]), np.float32(2)
-    box = [0.0] * 4
-    for hit, (c, w) in ((cols, (0, 2)), (rows, (1, 3))):
-        first = np.float32(hit.argmax())
-        last = np.float32(len(hit) - hit[::-1].argmax())  # one past the last
-        box[c], box[w] = float((first + last) / two / size), float((last - first) / size)
-    return tuple(box)
-
-
 def seen_weight(age: np.ndarray) -> np.ndarray:
     """The last-seen plane's value after ``age`` steps without the target (0: seen now): 1 halving every
     ``SEEN_HALF_LIFE`` steps; an infinite age (never seen) gives 0."""
@@ -116,9 +100,10 @@ class LastSeen:
         self.box, self.age = NO_BOX, np.inf
 
     def update(self, grey_mask: np.ndarray) -> tuple[tuple[float, ...], np.float32]:
-        box = target_box(grey_mask)
+        box = box_of(grey_mask == TARGET_GREY)[0]  # cv2's bounding rectangle: one frame in ~15 µs
         if box is not None:
-            self.box, self.age = box, 0
+            # Its float64 quotients of small integers round to target_boxes' float32 ones exactly (tested).
+            self.box, self.age = tuple(float(np.float32(v)) for v in box), 0
         else:
             self.age += 1
         return self.box, seen_weight(self.age)
