@@ -100,7 +100,7 @@ class LastSeen:
         self.box, self.age = NO_BOX, np.inf
 
     def update(self, grey_mask: np.ndarray) -> tuple[tuple[float, ...], np.float32]:
-        box = box_of(grey_mask == TARGET_GREY)[0]  # cv2's bounding rectangle: one frame in ~15 µs
+        box = box_of(grey_mask == TARGET_GREY)[0]  # cv2's bounding rectangle: one frame in 4-10 µs here
         if box is not None:
             # Its float64 quotients of small integers round to target_boxes' float32 ones exactly (tested).
             self.box, self.age = tuple(float(np.float32(v)) for v in box), 0
