@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from uc_evt_bench.hievt.agap.config import AGAPConfig
 from uc_evt_bench.hievt.agap.inputs import LastSeen, grey, network_input, network_input_np
@@ -49,10 +50,29 @@ class AGAPPolicy:
         # The control-loop path: one frame, the actor's mode, no log-probability.
         x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input, seen, grey_mask=g)
         goal = None if goal is None else torch.from_numpy(goal)[None]
-        z = self.trunk.aligner(channels_last(torch.from_numpy(x)[None]), goal)
-        h, self._state = self.trunk.lstm(z[None], self._state)
-        mean = self.actor.net(h[0, 0])[: self.cfg.action_dim]
-        return self._env_command(torch.tanh(mean).numpy())
+        h = self._control_step(channels_last(torch.from_numpy(x)[None]), goal)
+        actor_in, _, actor_out = self.actor.net
+        mean = F.linear(F.relu(F.linear(h, actor_in.weight, actor_in.bias)), actor_out.weight, actor_out.bias)
+        return self._env_command(torch.tanh(mean[: self.cfg.action_dim]).numpy())
+
+    def _control_step(self, frames: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
+        """The trunk's forward pass on one frame, (1, P, S, S) → LSTM output (H,), its state carried: the same
+        kernels on the same tensors as the modules', so the same bits (tests/agap/test_inference_path.py), without
+        the modules' Python around them, a fifth of a control step (docs/agap.md, "One AGAP step")."""
+        conv1, _, conv2, _, _, fc, _ = self.trunk.aligner.cnn
+        features = F.relu(_conv(conv2, F.relu(_conv(conv1, frames)))).flatten(1)
+        if goal is not None:  # the vector goal joins the features before FC 256 (GoalStateAligner.forward)
+            features = torch.cat([features, goal.to(features.dtype)], dim=-1)
+        z = F.relu(F.linear(features, fc.weight, fc.bias))
+        lstm = self.trunk.lstm
+        if self._state is None:  # nn.LSTM's own start: zeros
+            zeros = z.new_zeros(lstm.num_layers, 1, lstm.hidden_size)
+            self._state = (zeros, zeros)
+        # nn.LSTM.forward's own call (torch._VF.lstm, on CPU oneDNN's LSTM), less the checks around it
+        h, state_h, state_c = torch.lstm(z[None], self._state, lstm._flat_weights, lstm.bias, lstm.num_layers,
+                                         lstm.dropout, lstm.training, lstm.bidirectional, lstm.batch_first)
+        self._state = (state_h, state_c)
+        return h[0, 0]
 
     def _env_command(self, action: np.ndarray) -> np.ndarray:
         """The actor's action in the env's units (``AGAPConfig.action_scale``)."""
@@ -89,6 +109,10 @@ class AGAPPolicy:
         trunk.load_state_dict(widened_state(d["trunk"]))  # copies into the float32 parameters
         actor.load_state_dict(widened_state(d["actor"]))
         return cls(cfg, trunk.eval(), actor.eval(), training=d.get("training"))
+
+
+def _conv(conv: torch.nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
+    return F.conv2d(x, conv.weight, conv.bias, conv.stride, conv.padding, conv.dilation, conv.groups)
 
 
 def load_policy(path: str | Path) -> AGAPPolicy:
