@@ -57,8 +57,8 @@ class AGAPPolicy:
 
     def _control_step(self, frames: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
         """The trunk's forward pass on one frame, (1, P, S, S) → LSTM output (H,), its state carried: the same
-        kernels on the same tensors as the modules', so the same bits (tests/agap/test_inference_path.py), without
-        the modules' Python around them, a fifth of a control step (docs/agap.md, "One AGAP step")."""
+        kernels on the same tensors as the modules', so the same bits (tests/agap/test_inference_path.py), less the
+        modules' Python around them: 13-14 % of a step (``scripts/bench_agap.py --against-modules``)."""
         conv1, _, conv2, _, _, fc, _ = self.trunk.aligner.cnn
         features = F.relu(_conv(conv2, F.relu(_conv(conv1, frames)))).flatten(1)
         if goal is not None:  # the vector goal joins the features before FC 256 (GoalStateAligner.forward)
