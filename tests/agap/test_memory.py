@@ -1,5 +1,5 @@
-"""The last-seen plane (``memory_input="last-seen"``): hand-worked boxes and values, the same plane offline and
-online, shifted with its mask, and a policy that reads it on the control-loop path as in training."""
+"""The last-seen plane (``memory_input="last-seen"``, and "last-seen-turned"): hand-worked boxes and values, the same
+plane offline and online, shifted with its mask, and a policy that reads it on the control-loop path as in training."""
 
 import numpy as np
 import pytest
@@ -8,8 +8,8 @@ import torch
 from uc_evt_bench.hievt.agap.augment import random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
-from uc_evt_bench.hievt.agap.inputs import (LastSeen, goal_plane_np, last_seen, network_input, network_input_np,
-                                            target_boxes)
+from uc_evt_bench.hievt.agap.inputs import (TURN_DEG_PER_COMMAND, LastSeen, goal_plane_np, last_seen, network_input,
+                                            network_input_np, target_boxes, turned_box, turned_last_seen)
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 
@@ -130,3 +130,85 @@ def test_a_memory_network_trains_and_refuses_batches_without_the_boxes(data):
         algo.update(type(batch)(**{**batch.__dict__, "seen_box": None, "seen_weight": None}))
     with pytest.raises(ValueError, match="memory_input"):
         AGAPConfig(memory_input="lstm")
+
+
+# --- memory_input="last-seen-turned": the box follows the tracker's own turn commands ---
+
+TURNED = AGAPConfig(memory_input="last-seen-turned")
+
+
+def test_a_turned_box_moves_across_the_pinhole_view_by_the_turns_bearing():
+    # 90° view: normalised x = 0.5 + 0.5 tan(bearing); a box at 0.75 is at atan(0.5) = 26.565° right
+    half_right = float(np.degrees(np.arctan(0.5)))
+    assert turned_box((0.75, 0.4, 0.1, 0.2), half_right) == (0.5, 0.4, 0.1, 0.2)  # turned right onto it: centre
+    assert turned_box((0.5, 0.4, 0.1, 0.2), half_right)[0] == 0.25  # the centre, turned right: a quarter in
+    assert turned_box((0.5, 0.4, 0.1, 0.2), -45.0)[0] == 1.0  # a left turn of half the view: the right edge
+    assert turned_box((0.5, 0.4, 0.1, 0.2), 60.0)[0] == 0.0  # beyond the left edge: held at it
+    assert turned_box((0.3, 0.4, 0.1, 0.2), 0.0)[0] == np.float32(0.3)
+
+
+def test_a_turn_command_of_one_turns_a_real_tracker_by_the_planes_three_degrees():
+    import gymnasium as gym
+
+    import uc_evt_bench  # noqa: F401
+
+    env = gym.make("UCEVT-FlexibleRoom-v0")
+    try:
+        env.reset(seed=0)
+        tracker = env.unwrapped.world.tracker
+        before = tracker.yaw
+        env.step(np.array([0.0, 1.0], np.float32))
+        assert np.degrees(before - tracker.yaw) == pytest.approx(TURN_DEG_PER_COMMAND, abs=1e-9)
+    finally:
+        env.close()
+
+
+def test_the_turned_box_stays_put_while_seen_and_follows_the_turns_once_gone():
+    frames = _frames()  # the target at frames 1 (cx 0.375) and 3 (a pixel at cx 0.9375)
+    turns = np.array([0.0, 1.0, -1.0, 0.5, 1.0], np.float32)
+    boxes, value = turned_last_seen(frames, turns)
+    plain_boxes, plain_value = last_seen(frames)
+    assert np.array_equal(value, plain_value) and np.array_equal(boxes[[0, 1, 3]], plain_boxes[[0, 1, 3]])
+    assert boxes[2].tolist() == [turned_box(tuple(plain_boxes[1].tolist()), 3.0)[0], 0.375, 0.5, 0.25]
+    assert boxes[4][0] == turned_box(tuple(plain_boxes[3].tolist()), 1.5)[0] and boxes[4][0] < plain_boxes[3][0]
+    memory = LastSeen(turned=True)  # acting, frame by frame: the same boxes
+    for g, t, b in zip(frames, turns, boxes):
+        assert memory.update(g)[0] == tuple(b.tolist())
+        memory.turn(t)
+
+
+def test_a_turned_memory_policy_acts_on_the_control_loop_as_in_training(data):
+    torch.manual_seed(0)
+    policy = AGAPPolicy(TURNED, RecurrentTrunk(TURNED).eval(), TanhGaussianActor(TURNED).eval())
+    frames = data.grey[:30].copy()
+    frames[10:20][frames[10:20] == 255] = 0  # the target gone for ten steps
+    masks = np.repeat(frames[:, :, :, None], 3, axis=-1)
+    box = (0.5, 0.55, 0.1, 0.3)
+    fast = np.array([policy.act(m, box) for m in masks])
+    # training's plane: the data's boxes turned by the commands taken, here the policy's own
+    seen_box, value = turned_last_seen(frames, fast[:, 1])
+    assert not np.array_equal(seen_box[19], seen_box[9])  # it turned while the target was gone
+    x, _ = network_input("image", torch.from_numpy(frames)[None], torch.tensor([box] * 30)[None],
+                         seen=(torch.from_numpy(seen_box)[None], torch.from_numpy(value)[None]))
+    state = None
+    for k in range(30):
+        with torch.no_grad():
+            _, h, state = policy.trunk(x[:, k:k + 1], state)
+            slow, _ = policy.actor(h[0, 0], deterministic=True)
+        assert np.array_equal(fast[k], slow.numpy()), k
+
+
+def test_turned_data_hold_the_turned_boxes(tiny_root, data):
+    import minari
+
+    from uc_evt_bench.data.dataset import datasets_root
+    from uc_evt_bench.hievt.agap.replay import OfflineData
+
+    with datasets_root(tiny_root):
+        turned = OfflineData.from_minari(minari.load_dataset("test/flexibleroom/tiny-v0"),
+                                         memory_input="last-seen-turned")
+    s, t = turned.episode_start[0], turned.episode_steps[0]
+    boxes, value = turned_last_seen(data.grey[s:s + t + 1], data.action[s:s + t + 1, 1])
+    assert np.array_equal(turned.seen_box[s:s + t + 1], boxes) and np.array_equal(turned.seen_weight, data.seen_weight)
+    with pytest.raises(ValueError, match="memory_input must be one of"):
+        OfflineData.from_minari(None, memory_input="turned")

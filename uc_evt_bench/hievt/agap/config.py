@@ -10,7 +10,7 @@ from uc_evt_bench.data import DEFAULT_DATASET_ID
 GOAL_INPUTS = ("image", "vector", "none")
 MASK_INPUTS = ("categories", "target")
 REWARDS = ("iou", "polar")
-MEMORY_INPUTS = ("none", "last-seen")
+MEMORY_INPUTS = ("none", "last-seen", "last-seen-turned")
 
 
 @dataclass(frozen=True)
@@ -34,7 +34,9 @@ class AGAPConfig:
     action_scale: float = 1.0
     # Not in the paper: "last-seen" adds a third plane, the target's box in the last mask that showed it, at a
     # value that halves every ``inputs.SEEN_HALF_LIFE`` steps since (``inputs.last_seen``): a memory of where the
-    # target went that does not hang on the LSTM, whose training windows are 20 steps. "none": the paper's input.
+    # target went that does not hang on the LSTM, whose training windows are 20 steps. "last-seen-turned": that
+    # box moved across the view by the tracker's own turn commands since (``inputs.turned_box``), so it stays
+    # where the target was left as the tracker turns. "none": the paper's input.
     memory_input: str = "none"
 
     def __post_init__(self):

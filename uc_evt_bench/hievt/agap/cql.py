@@ -101,9 +101,10 @@ class CQLSAC:
     def _input(self, batch: SequenceBatch):
         """The trunk's input for a batch's observations, as the network config says."""
         seen = None
-        if self.agap.memory_input == "last-seen":
+        if self.agap.memory_input != "none":
             if batch.seen is None:
-                raise ValueError("memory_input 'last-seen' needs batches with the last-seen boxes (OfflineData.sample)")
+                raise ValueError(f"memory_input {self.agap.memory_input!r} needs batches with the last-seen boxes "
+                                 "(OfflineData.sample)")
             seen = batch.seen
         return network_input(self.agap.goal_input, batch.grey, batch.goal_box, self.agap.mask_input, seen)
 

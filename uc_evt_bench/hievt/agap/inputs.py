@@ -13,12 +13,15 @@ import functools
 import numpy as np
 import torch
 
+from uc_evt_bench.geometry import CAMERA_HFOV_DEG
 from uc_evt_bench.world.camera import box_of
 
 GREY_WEIGHTS = (77, 150, 29)  # BT.601 luma in 1/256ths: white stays exactly 255
 TARGET_GREY = 255  # the target's grey level; with mask_input "target" the plane is 1 there and 0 elsewhere
 SEEN_HALF_LIFE = 20  # steps (2 s at the env's 10 Hz) over which the last-seen plane's value halves
 NO_BOX = (0.0, 0.0, 0.0, 0.0)  # the last-seen box before the target was first seen: a plane of zeros
+TURN_DEG_PER_COMMAND = 3.0  # the env's turn command 1 is 30 deg/s (ANGULAR_SCALE_DPS) over a 0.1 s step
+_HALF_VIEW_TAN = float(np.tan(np.radians(CAMERA_HFOV_DEG / 2)))
 
 
 def grey(mask: np.ndarray) -> np.ndarray:
@@ -89,24 +92,57 @@ def last_seen(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return out, seen_weight(age)
 
 
+def turned_box(box: tuple[float, ...], degrees: float) -> tuple[float, ...]:
+    """The normalised box ``box`` as the pinhole view shows the same bearing after the tracker turned ``degrees``
+    to the right: its centre moves left (right for a left turn), clipped to the image's edge (so a target left
+    behind the edge stays at that edge); its size and height stay."""
+    cx, cy, w, h = box
+    bearing = np.degrees(np.arctan((2.0 * cx - 1.0) * _HALF_VIEW_TAN)) - degrees
+    bearing = min(max(bearing, -89.0), 89.0)
+    cx = 0.5 + 0.5 * np.tan(np.radians(bearing)) / _HALF_VIEW_TAN
+    return float(np.float32(min(max(cx, 0.0), 1.0))), cy, w, h
+
+
 class LastSeen:
     """:func:`last_seen` one frame at a time, for acting: ``reset()`` at an episode start, then ``update(grey)``
-    each step returns (box, value) as the training data have them."""
+    each step returns (box, value) as the training data have them. ``turned``: the box follows the turn
+    commands passed to ``turn`` since the target was last seen (``memory_input="last-seen-turned"``)."""
 
-    def __init__(self):
+    def __init__(self, turned: bool = False):
+        self.turned = turned
         self.reset()
 
     def reset(self) -> None:
         self.box, self.age = NO_BOX, np.inf
+        self._seen_box, self._turned_deg = NO_BOX, 0.0
 
     def update(self, grey_mask: np.ndarray) -> tuple[tuple[float, ...], np.float32]:
         box = box_of(grey_mask == TARGET_GREY)[0]  # cv2's bounding rectangle: one frame in 4-10 µs here
         if box is not None:
             # Its float64 quotients of small integers round to target_boxes' float32 ones exactly (tested).
             self.box, self.age = tuple(float(np.float32(v)) for v in box), 0
+            self._seen_box, self._turned_deg = self.box, 0.0
         else:
             self.age += 1
+            if self.turned and self._seen_box != NO_BOX:
+                self.box = turned_box(self._seen_box, self._turned_deg)
         return self.box, seen_weight(self.age)
+
+    def turn(self, angular_command: float) -> None:
+        """The turn command taken after this step's ``update`` (the env's units: 1 turns right at full rate)."""
+        if self.turned:
+            self._turned_deg += TURN_DEG_PER_COMMAND * float(np.clip(angular_command, -1.0, 1.0))
+
+
+def turned_last_seen(grey_masks: np.ndarray, turn_commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`last_seen` with the box turned (``LastSeen(turned=True)``): one episode's (T, S, S) grey masks and
+    the turn command taken at each (T,) → (T, 4) boxes and (T,) values, frame by frame as acting makes them."""
+    memory = LastSeen(turned=True)
+    boxes, values = np.zeros((len(grey_masks), 4), np.float32), np.zeros(len(grey_masks), np.float32)
+    for t, g in enumerate(grey_masks):
+        boxes[t], values[t] = memory.update(g)
+        memory.turn(turn_commands[t])
+    return boxes, values
 
 
 def planes(grey_masks: torch.Tensor, boxes: torch.Tensor, mask_input: str = "categories") -> torch.Tensor:

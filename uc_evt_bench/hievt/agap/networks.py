@@ -20,8 +20,8 @@ def _conv_out(size: int, kernel: int, stride: int) -> int:
 
 def in_planes(cfg: AGAPConfig) -> int:
     """Image planes of the aligner's input: the grey mask, plus the goal box when the goal is "at image level",
-    plus the last-seen box with ``memory_input="last-seen"``."""
-    return 1 + (cfg.goal_input == "image") + (cfg.memory_input == "last-seen")
+    plus the last-seen box with a ``memory_input``."""
+    return 1 + (cfg.goal_input == "image") + (cfg.memory_input != "none")
 
 
 class GoalStateAligner(nn.Module):

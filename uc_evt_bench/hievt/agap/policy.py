@@ -32,7 +32,8 @@ class AGAPPolicy:
 
     def reset(self) -> None:
         self._state = None
-        self._last_seen = LastSeen() if self.cfg.memory_input == "last-seen" else None
+        memory = self.cfg.memory_input
+        self._last_seen = None if memory == "none" else LastSeen(turned=memory == "last-seen-turned")
 
     @torch.inference_mode()
     def act(self, mask: np.ndarray, goal_box, deterministic: bool = True) -> np.ndarray:
@@ -46,14 +47,20 @@ class AGAPPolicy:
                                     seen_t)
             _, h, self._state = self.trunk(x, self._state, goal)
             action, _ = self.actor(h[0, 0], deterministic=False)
-            return self._env_command(action.numpy())
+            return self._executed(self._env_command(action.numpy()))
         # The control-loop path: one frame, the actor's mode, no log-probability.
         x, goal = network_input_np(goal_input, mask, goal_box, self.cfg.mask_input, seen, grey_mask=g)
         goal = None if goal is None else torch.from_numpy(goal)[None]
         h = self._control_step(channels_last(torch.from_numpy(x)[None]), goal)
         actor_in, _, actor_out = self.actor.net
         mean = F.linear(F.relu(F.linear(h, actor_in.weight, actor_in.bias)), actor_out.weight, actor_out.bias)
-        return self._env_command(torch.tanh(mean[: self.cfg.action_dim]).numpy())
+        return self._executed(self._env_command(torch.tanh(mean[: self.cfg.action_dim]).numpy()))
+
+    def _executed(self, action: np.ndarray) -> np.ndarray:
+        """``action``, which the env is taken to execute: a turned last-seen box follows its turn command."""
+        if self._last_seen is not None:
+            self._last_seen.turn(action[1])
+        return action
 
     def _control_step(self, frames: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
         """The trunk's forward pass on one frame, (1, P, S, S) → LSTM output (H,), its state carried: the same

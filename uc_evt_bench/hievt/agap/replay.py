@@ -9,8 +9,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from uc_evt_bench.hievt.agap.config import REWARDS
-from uc_evt_bench.hievt.agap.inputs import grey, last_seen
+from uc_evt_bench.hievt.agap.config import MEMORY_INPUTS, REWARDS
+from uc_evt_bench.hievt.agap.inputs import grey, last_seen, turned_last_seen
 from uc_evt_bench.task.reward import tracking_reward
 
 
@@ -79,11 +79,18 @@ class OfflineData:
         self.seen_box, self.seen_weight = seen_box, seen_weight
 
     @classmethod
-    def from_minari(cls, ds: minari.MinariDataset, progress: bool = False, reward: str = "iou") -> "OfflineData":
+    def from_minari(cls, ds: minari.MinariDataset, progress: bool = False, reward: str = "iou",
+                    memory_input: str = "none") -> "OfflineData":
         """``reward``: "iou" (the recorded equation-4 rewards) or "polar" (:func:`polar_rewards`); ``iou`` then
-        holds the per-observation polar values, so the reward head regresses the reward that is learnt."""
+        holds the per-observation polar values, so the reward head regresses the reward that is learnt.
+        ``memory_input="last-seen-turned"``: the last-seen boxes follow the recorded turn commands
+        (``inputs.turned_last_seen``, about 9 s per 100 k steps); otherwise they are :func:`last_seen`'s."""
         if reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+        if memory_input not in MEMORY_INPUTS:
+            raise ValueError(f"memory_input must be one of {MEMORY_INPUTS}, got {memory_input!r}")
+        turned = memory_input == "last-seen-turned"
+        seen_box, seen_weight = [], []
         g, box, iou, act, rew, term, teacher, starts, steps = [], [], [], [], [], [], [], [], []
         offset = 0
         for ep in tqdm(ds.iterate_episodes(), total=ds.total_episodes, desc="load", disable=not progress):
@@ -100,12 +107,17 @@ class OfflineData:
             term.append(np.append(ep.terminations, False))
             # Row t of the per-observation info says whether action t was a noise action (the last row: none).
             teacher.append(~np.asarray(ep.infos["random_action"], bool))
+            if turned:
+                b, w = turned_last_seen(g[-1], act[-1][:, 1])
+                seen_box.append(b)
+                seen_weight.append(w)
             starts.append(offset)
             steps.append(t)
             offset += t + 1
         return cls(np.concatenate(g), np.concatenate(box), np.concatenate(iou), np.concatenate(act),
                    np.concatenate(rew), np.concatenate(term), np.asarray(starts), np.asarray(steps),
-                   np.concatenate(teacher))
+                   np.concatenate(teacher), *((np.concatenate(seen_box), np.concatenate(seen_weight)) if turned
+                                             else (None, None)))
 
     @classmethod
     def concatenate(cls, parts: list["OfflineData"]) -> "OfflineData":

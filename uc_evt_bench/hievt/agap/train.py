@@ -52,7 +52,8 @@ def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
     """The run's dataset, or its datasets' episodes one after the other."""
     with datasets_root(cfg.datasets_root):
         return OfflineData.concatenate([
-            OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward)
+            OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward,
+                                    memory_input=cfg.agap.memory_input)
             for i in cfg.dataset_ids])
 
 
