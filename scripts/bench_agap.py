@@ -19,7 +19,6 @@ import time
 
 import gymnasium as gym
 import numpy as np
-
 import torch
 
 import uc_evt_bench  # noqa: F401
