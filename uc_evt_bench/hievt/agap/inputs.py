@@ -113,19 +113,17 @@ class LastSeen:
         self.reset()
 
     def reset(self) -> None:
-        self.box, self.age = NO_BOX, np.inf
-        self._seen_box, self._turned_deg = NO_BOX, 0.0
+        self.box, self.age, self._turned_deg = NO_BOX, np.inf, 0.0  # box: as the mask last showed it
 
     def update(self, grey_mask: np.ndarray) -> tuple[tuple[float, ...], np.float32]:
         box = box_of(grey_mask == TARGET_GREY)[0]  # cv2's bounding rectangle: one frame in 4-10 µs here
         if box is not None:
             # Its float64 quotients of small integers round to target_boxes' float32 ones exactly (tested).
-            self.box, self.age = tuple(float(np.float32(v)) for v in box), 0
-            self._seen_box, self._turned_deg = self.box, 0.0
+            self.box, self.age, self._turned_deg = tuple(float(np.float32(v)) for v in box), 0, 0.0
         else:
             self.age += 1
-            if self.turned and self._seen_box != NO_BOX:
-                self.box = turned_box(self._seen_box, self._turned_deg)
+        if self.turned and self.age > 0 and self.box != NO_BOX:
+            return turned_box(self.box, self._turned_deg), seen_weight(self.age)
         return self.box, seen_weight(self.age)
 
     def turn(self, angular_command: float) -> None:
