@@ -1,12 +1,14 @@
-"""The random shift of a sequence batch's mask and goal planes (``augment``): hand-worked pixels and boxes."""
+"""The training-time augmentations (``augment``): the random shift of a sequence batch's mask and goal planes and
+the random occlusion of its target, with hand-worked pixels, boxes and plane values."""
 
 import numpy as np
 import pytest
 import torch
 
-from uc_evt_bench.hievt.agap.augment import random_shift, shift_sequences
+from uc_evt_bench.hievt.agap.augment import (OBSTACLE_GREY, occlude_sequences, random_occlusion, random_shift,
+                                             shift_sequences)
 from uc_evt_bench.hievt.agap.config import CQLConfig
-from uc_evt_bench.hievt.agap.inputs import goal_plane
+from uc_evt_bench.hievt.agap.inputs import goal_plane, last_seen
 from uc_evt_bench.hievt.agap.replay import SequenceBatch
 
 
@@ -56,3 +58,85 @@ def test_the_shift_bound_must_be_a_small_whole_number_of_pixels():
     for bad in (-1, 16, 2.5):
         with pytest.raises(ValueError, match="shift_px"):
             CQLConfig(shift_px=bad)
+
+
+def _seen_batch(masks: np.ndarray) -> SequenceBatch:
+    """One sequence per (L + 1, S, S) mask array in ``masks``, its last-seen plane from those masks."""
+    planes = [last_seen(m) for m in masks]
+    n, length = masks.shape[:2]
+    z = torch.zeros
+    return SequenceBatch(torch.from_numpy(masks), z(n, length, 4), z(n, length), z(n, length - 1, 2),
+                         z(n, length - 1), z(n, length - 1, dtype=torch.bool), torch.ones(n, length - 1, dtype=torch.bool),
+                         torch.from_numpy(np.stack([b for b, _ in planes])),
+                         torch.from_numpy(np.stack([w for _, w in planes])))
+
+
+def test_a_hidden_frame_shows_an_obstacle_box_over_the_target_and_the_plane_keeps_the_box_before():
+    masks = np.zeros((1, 5, 8, 8), np.uint8)
+    masks[0, :4, 2:4, 4] = 255  # the target: rows 2-3, column 4, on frames 0-3; gone on frame 4
+    masks[0, 1, 2:4, 5] = 255  # two columns wide on frame 1
+    masks[0, 2, 0, 0] = 110  # a wall pixel away from the target
+    batch = _seen_batch(masks)
+    out = occlude_sequences(batch, torch.tensor([[False, False, True, False, False]]))
+    expected = np.zeros((8, 8), np.uint8)
+    expected[1:5, 3:6] = OBSTACLE_GREY  # rows 2-3, column 4, one pixel wider on every side
+    expected[0, 0] = 110
+    assert OBSTACLE_GREY == 124  # (60 * 77 + 170 * 150 + 60 * 29) >> 8
+    assert np.array_equal(out.grey[0, 2].numpy(), expected)
+    assert torch.equal(out.grey[0, [0, 1, 3, 4]], batch.grey[0, [0, 1, 3, 4]]) and batch.grey[0, 2, 2, 4] == 255
+    # frame 2: frame 1's box (columns 4-5 of 8, rows 2-3), a step old; frame 3 shows the target again; frame 4
+    # is a step after frame 3, as before
+    assert out.seen_box[0, 2].tolist() == [0.625, 0.375, 0.25, 0.25]
+    assert out.seen_weight[0].tolist() == pytest.approx([1.0, 1.0, 2 ** -0.05, 1.0, 2 ** -0.05])
+    assert torch.equal(out.seen_box[0, [0, 1, 3, 4]], batch.seen_box[0, [0, 1, 3, 4]])
+    for field in ("goal_box", "iou", "action", "reward", "terminated", "teacher"):
+        assert getattr(out, field) is getattr(batch, field)
+
+
+def test_the_carried_plane_is_the_one_acting_reads_from_the_occluded_masks():
+    # The target walks across, hides by itself on frames 6-8 and leaves on frame 12; sequences are hidden from
+    # frames 2, 5 and 10 on: the plane must be last_seen's of what the occluded masks show.
+    masks = np.zeros((3, 14, 16, 16), np.uint8)
+    for t in [*range(6), 9, 10, 11]:
+        masks[:, t, 5:9, t:t + 2] = 255
+    hidden = torch.zeros(3, 14, dtype=torch.bool)
+    hidden[0, 2:5], hidden[1, 5:10], hidden[2, 10:14] = True, True, True
+    out = occlude_sequences(_seen_batch(masks), hidden)
+    assert not (out.grey[hidden] == 255).any()
+    for b in range(3):
+        box, value = last_seen(out.grey[b].numpy())
+        assert np.array_equal(out.seen_box[b].numpy(), box)
+        assert np.allclose(out.seen_weight[b].numpy(), value, rtol=1e-6, atol=0)
+    assert out.seen_weight[1, 9].item() == pytest.approx(2 ** (-5 / 20))  # frame 4's box, five steps on
+
+
+def test_an_occlusion_must_leave_a_sequence_its_first_observation():
+    batch = _seen_batch(np.zeros((1, 3, 8, 8), np.uint8))
+    with pytest.raises(ValueError, match="after a sequence's first observation"):
+        occlude_sequences(batch, torch.tensor([[True, False, False]]))
+
+
+def test_random_occlusion_hides_one_run_per_chosen_sequence_within_its_bound():
+    masks = np.zeros((200, 9, 8, 8), np.uint8)
+    masks[:, :, 3:5, 3:5] = 255  # the target on every frame
+    batch = _seen_batch(masks)
+    rng = np.random.default_rng(0)
+    assert random_occlusion(batch, 0.0, 4, rng) is batch
+    out = random_occlusion(batch, 0.5, 4, rng)
+    hidden = ~(out.grey == 255).flatten(2).any(-1)  # (200, 9): the frames without target pixels
+    runs = hidden.sum(1)
+    assert not hidden[:, 0].any() and runs.max() <= 4
+    assert 70 <= int((runs > 0).sum()) <= 130  # about half of the 200 sequences
+    assert {int(r) for r in runs} == {0, 1, 2, 3, 4}
+    for row in hidden[runs > 0]:  # one run each: its frames are consecutive
+        frames = row.nonzero()[:, 0]
+        assert int(frames[-1] - frames[0]) + 1 == len(frames)
+
+
+def test_the_occlusion_settings_are_checked():
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="occlude_prob"):
+            CQLConfig(occlude_prob=bad)
+    for bad in (0, 2.5):
+        with pytest.raises(ValueError, match="occlude_steps"):
+            CQLConfig(occlude_steps=bad)

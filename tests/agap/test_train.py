@@ -184,6 +184,21 @@ def test_a_run_with_burn_in_samples_longer_windows(tmp_path, data):
         CQLConfig(burn_in=-1)
 
 
+def test_a_run_with_occlusion_learns_from_occluded_batches(tmp_path, data):
+    def bellman(name, prob):
+        cql = dataclasses.replace(SMALL, occlude_prob=prob, occlude_steps=6)
+        run = train(_cfg(tmp_path, name, updates=2, log_every=1, cql=cql), data=data, progress=False)
+        with open(run / "log.csv", newline="") as f:
+            return [float(r["bellman"]) for r in csv.DictReader(f)], load_policy(run / "policy.pt")
+
+    plain, _ = bellman("plain", 0.0)
+    occluded, policy = bellman("occluded", 1.0)
+    assert plain[0] != occluded[0]  # the same seed's first batch, every sequence occluded
+    assert policy.training["config"]["cql"]["occlude_prob"] == 1.0
+    cfg = parse_args(["--occlude-prob", "0.3", "--occlude-steps", "12"]).cql
+    assert (cfg.occlude_prob, cfg.occlude_steps) == (0.3, 12)
+
+
 def _episodes(steps: list[int], first_action: float) -> OfflineData:
     """A hand-made dataset: one episode per entry of ``steps``; action rows count up from ``first_action``."""
     rows = sum(t + 1 for t in steps)

@@ -1,5 +1,5 @@
-"""Training-time image augmentation of a sequence batch: a random shift of the mask and goal planes together
-(and of the last-seen box, which is read from the masks).
+"""Training-time augmentation of a sequence batch: a random shift of the mask and goal planes together (and of
+the last-seen box, which is read from the masks), and a random occlusion of the target.
 
 Not in the paper. DrQ (Kostrikov et al. 2021) regularises pixel-based RL by shifting each image a few pixels
 with edge padding. Here the mask and the goal box move by the same pixels, so what the policy must act on,
@@ -12,9 +12,14 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import torch
 
+from uc_evt_bench.hievt.agap.inputs import SEEN_HALF_LIFE, TARGET_GREY, grey
 from uc_evt_bench.hievt.agap.replay import SequenceBatch
+from uc_evt_bench.world.categories import OBSTACLE, PALETTE
+
+OBSTACLE_GREY = int(grey(PALETTE[OBSTACLE][None, None])[0, 0])  # what an obstacle's mask colour turns into
 
 
 def shift_sequences(grey: torch.Tensor, goal_box: torch.Tensor, dx: torch.Tensor, dy: torch.Tensor):
@@ -49,3 +54,66 @@ def random_shift(batch: SequenceBatch, max_px: int, generator: torch.Generator |
         moved["seen_box"] = torch.where(seen[..., None], shift_boxes(batch.seen_box, dx, dy, grey.shape[-1]),
                                         batch.seen_box)
     return dataclasses.replace(batch, grey=grey, goal_box=goal_box, **moved)
+
+
+def occlude_sequences(batch: SequenceBatch, hidden: torch.Tensor) -> SequenceBatch:
+    """``batch`` with the target hidden on the observations where ``hidden`` (B, L + 1) is True, each a run of
+    observations after a sequence's first: on each such frame the target's bounding rectangle, one pixel wider
+    on every side, is painted obstacle grey. The last-seen plane from the run's start on, until the target is
+    seen again, keeps the box of the observation before the run, its value halving every ``SEEN_HALF_LIFE``
+    steps from there, as ``LastSeen`` would have made it."""
+    if bool(hidden[:, 0].any()):
+        raise ValueError("an occlusion starts after a sequence's first observation (the plane carries on from it)")
+    grey_masks = batch.grey.clone()
+    b, t = hidden.nonzero(as_tuple=True)  # only the hidden frames: a few in ten of a batch's
+    target = grey_masks[b, t] == TARGET_GREY  # (K, S, S)
+    rows, cols = _widened_span(target.any(-1)), _widened_span(target.any(-2))  # (K, S) each
+    grey_masks[b, t] = grey_masks[b, t].masked_fill(rows[:, :, None] & cols[:, None, :], OBSTACLE_GREY)
+    moved = {"grey": grey_masks}
+    if batch.seen_box is not None:
+        moved.update(_carried_memory(batch.seen_box, batch.seen_weight, hidden))
+    return dataclasses.replace(batch, **moved)
+
+
+def _widened_span(hit: torch.Tensor) -> torch.Tensor:
+    """(..., S) bool, the rows (or columns) that hold target pixels → (..., S) bool: from one before the first to
+    one after the last of them (none where there are none)."""
+    inside = (hit.cumsum(-1) > 0) & (hit.flip(-1).cumsum(-1).flip(-1) > 0)
+    widened = inside.clone()
+    widened[..., 1:] |= inside[..., :-1]
+    widened[..., :-1] |= inside[..., 1:]
+    return widened
+
+
+def _carried_memory(seen_box: torch.Tensor, seen_weight: torch.Tensor, hidden: torch.Tensor) -> dict:
+    """The last-seen boxes and values with the target unseen on ``hidden`` frames: from the first hidden frame of
+    a sequence until a frame that shows the target again (value 1, not hidden), the box before that frame, aged."""
+    n = seen_box.shape[1]
+    seen_now = (seen_weight == 1) & ~hidden
+    start = torch.where(hidden.any(1), hidden.float().argmax(1), torch.full_like(hidden[:, 0], n, dtype=torch.long))
+    steps = torch.arange(n)[None, :]
+    after = steps >= start[:, None]
+    # carried: after the start, up to (not including) the first frame after it that shows the target
+    carried = after & (torch.cumsum((seen_now & after).long(), 1) == 0)
+    before = (start - 1).clamp(min=0)
+    rows = torch.arange(len(start))
+    box0, value0 = seen_box[rows, before], seen_weight[rows, before]  # (B, 4), (B,)
+    age = (steps - before[:, None]).float()
+    aged = value0[:, None] * torch.exp2(-age / SEEN_HALF_LIFE)
+    return {"seen_box": torch.where(carried[..., None], box0[:, None, :], seen_box),
+            "seen_weight": torch.where(carried, aged, seen_weight).to(seen_weight.dtype)}
+
+
+def random_occlusion(batch: SequenceBatch, prob: float, max_steps: int,
+                     rng: np.random.Generator) -> SequenceBatch:
+    """``batch`` with each sequence, with probability ``prob``, occluded (:func:`occlude_sequences`) over a run of
+    1 to ``max_steps`` observations starting at a uniformly drawn observation after the first (0: unchanged)."""
+    if prob == 0.0:
+        return batch
+    n, length = batch.grey.shape[:2]
+    chosen = rng.random(n) < prob
+    start = rng.integers(1, length, size=n)
+    steps = rng.integers(1, max_steps + 1, size=n)
+    t = np.arange(length)[None, :]
+    hidden = chosen[:, None] & (t >= start[:, None]) & (t < (start + steps)[:, None])
+    return occlude_sequences(batch, torch.from_numpy(hidden))

@@ -73,6 +73,11 @@ class CQLConfig:
     # Not in the paper: each sequence's mask and goal planes shifted together by up to this many pixels
     # (DrQ's random shift, ``augment.random_shift``). 0: off.
     shift_px: int = 0
+    # Not in the paper: with this probability a sequence has its target hidden for a while behind a box of
+    # obstacle grey drawn over it (``augment.random_occlusion``), up to ``occlude_steps`` observations; the
+    # last-seen plane, where there is one, as acting would make it. 0: off.
+    occlude_prob: float = 0.0
+    occlude_steps: int = 20
     init_alpha: float = 0.1  # initial entropy coefficient
     learn_alpha: bool = True  # tune alpha towards the target entropy -action_dim (SAC v2)
     # The reward learnt from (and regressed by the reward head): "iou" (equation 4, the paper's AGAP) or
@@ -86,6 +91,10 @@ class CQLConfig:
             raise ValueError(f"burn_in must be an int >= 0 observations, got {self.burn_in!r}")
         if not (isinstance(self.shift_px, int) and 0 <= self.shift_px < 16):
             raise ValueError(f"shift_px must be an int in [0, 16) pixels, got {self.shift_px!r}")
+        if not 0.0 <= self.occlude_prob <= 1.0:
+            raise ValueError(f"occlude_prob must be a probability in [0, 1], got {self.occlude_prob!r}")
+        if not (isinstance(self.occlude_steps, int) and self.occlude_steps >= 1):
+            raise ValueError(f"occlude_steps must be an int >= 1 observations, got {self.occlude_steps!r}")
         if self.reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
 

@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.data.dataset import datasets_root
-from uc_evt_bench.hievt.agap.augment import random_shift
+from uc_evt_bench.hievt.agap.augment import random_occlusion, random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.evaluate import evaluate
@@ -84,7 +84,9 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     sums: dict[str, float] = {}
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
     for u in range(done + 1, cfg.updates + 1):
-        batch = random_shift(data.sample(rng, starts, cfg.cql.batch_size, window), cfg.cql.shift_px)
+        batch = data.sample(rng, starts, cfg.cql.batch_size, window)
+        batch = random_shift(random_occlusion(batch, cfg.cql.occlude_prob, cfg.cql.occlude_steps, rng),
+                             cfg.cql.shift_px)
         for k, v in algo.update(batch).items():
             sums[k] = sums.get(k, 0.0) + v
         bar.update()
