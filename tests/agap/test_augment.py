@@ -110,10 +110,13 @@ def test_the_carried_plane_is_the_one_acting_reads_from_the_occluded_masks():
     assert out.seen_weight[1, 9].item() == pytest.approx(2 ** (-5 / 20))  # frame 4's box, five steps on
 
 
-def test_an_occlusion_must_leave_a_sequence_its_first_observation():
+def test_an_occlusion_is_one_run_after_a_sequences_first_observation():
     batch = _seen_batch(np.zeros((1, 3, 8, 8), np.uint8))
     with pytest.raises(ValueError, match="after a sequence's first observation"):
         occlude_sequences(batch, torch.tensor([[True, False, False]]))
+    batch = _seen_batch(np.zeros((1, 5, 8, 8), np.uint8))
+    with pytest.raises(ValueError, match="one run of observations"):
+        occlude_sequences(batch, torch.tensor([[False, True, False, True, False]]))
 
 
 def test_random_occlusion_hides_one_run_per_chosen_sequence_within_its_bound():

@@ -6,6 +6,13 @@ with edge padding. Here the mask and the goal box move by the same pixels, so wh
 the target's place and size relative to the goal box, is unchanged, as are the IoU rewards; what changes is
 where in the view the pair sits, which a policy trained in one room might otherwise tie itself to. One shift
 per sequence keeps a sequence's frames consistent with each other (a camera mounted a little differently).
+
+The occlusion is not in the paper either. In the training room the target is seldom hidden (11 % of a mask's
+pixels are obstacles there, 46-52 % in ContainerYard and Supermarket), so the data hold few steps where the
+teacher, which sees through obstacles, goes on after a target the mask no longer shows; in the unseen scenes
+most lost episodes lose a target hidden in view. Hiding the target for a while behind a box of obstacle grey
+makes such steps: the teacher's actions and the rewards stay those of the real target, the mask and the
+last-seen plane become what acting would have read.
 """
 
 from __future__ import annotations
@@ -57,13 +64,15 @@ def random_shift(batch: SequenceBatch, max_px: int, generator: torch.Generator |
 
 
 def occlude_sequences(batch: SequenceBatch, hidden: torch.Tensor) -> SequenceBatch:
-    """``batch`` with the target hidden on the observations where ``hidden`` (B, L + 1) is True, each a run of
-    observations after a sequence's first: on each such frame the target's bounding rectangle, one pixel wider
+    """``batch`` with the target hidden on the observations where ``hidden`` (B, L + 1) is True, in each sequence
+    one run of observations after its first: on each such frame the target's bounding rectangle, one pixel wider
     on every side, is painted obstacle grey. The last-seen plane from the run's start on, until the target is
     seen again, keeps the box of the observation before the run, its value halving every ``SEEN_HALF_LIFE``
     steps from there, as ``LastSeen`` would have made it."""
     if bool(hidden[:, 0].any()):
         raise ValueError("an occlusion starts after a sequence's first observation (the plane carries on from it)")
+    if bool(((hidden[:, 1:] & ~hidden[:, :-1]).sum(1) > 1).any()):
+        raise ValueError("a sequence is occluded over one run of observations, not several")
     grey_masks = batch.grey.clone()
     b, t = hidden.nonzero(as_tuple=True)  # only the hidden frames: a few in ten of a batch's
     target = grey_masks[b, t] == TARGET_GREY  # (K, S, S)
