@@ -73,12 +73,12 @@ def occlude_sequences(batch: SequenceBatch, hidden: torch.Tensor) -> SequenceBat
         raise ValueError("an occlusion starts after a sequence's first observation (the plane carries on from it)")
     if bool(((hidden[:, 1:] & ~hidden[:, :-1]).sum(1) > 1).any()):
         raise ValueError("a sequence is occluded over one run of observations, not several")
-    grey_masks = batch.grey.clone()
     b, t = hidden.nonzero(as_tuple=True)  # only the hidden frames: a few in ten of a batch's
-    target = grey_masks[b, t] == TARGET_GREY  # (K, S, S)
+    frames = batch.grey[b, t]  # (K, S, S)
+    target = frames == TARGET_GREY
     rows, cols = _widened_span(target.any(-1)), _widened_span(target.any(-2))  # (K, S) each
-    grey_masks[b, t] = grey_masks[b, t].masked_fill(rows[:, :, None] & cols[:, None, :], OBSTACLE_GREY)
-    moved = {"grey": grey_masks}
+    painted = frames.masked_fill(rows[:, :, None] & cols[:, None, :], OBSTACLE_GREY)
+    moved = {"grey": batch.grey.index_put((b, t), painted)}  # a new tensor: the sampled batch stays as it was
     if batch.seen_box is not None:
         moved.update(_carried_memory(batch.seen_box, batch.seen_weight, hidden))
     return dataclasses.replace(batch, **moved)
