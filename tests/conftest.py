@@ -1,3 +1,5 @@
+import signal
+
 import gymnasium as gym
 import pytest
 
@@ -17,3 +19,12 @@ def make_env():
     yield _make
     for env in made:
         env.close()
+
+
+@pytest.fixture
+def python_sigint():
+    """Python's own Ctrl-C handler (``KeyboardInterrupt``) for the test, whatever this process inherited: a job a
+    script starts in the background inherits SIGINT ignored, and under it a Ctrl-C raises nothing."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)

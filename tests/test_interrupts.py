@@ -14,7 +14,7 @@ def _send(signum: int) -> None:
     time.sleep(0.05)  # Python runs the handler at its next check, well within this
 
 
-def test_ctrl_c_within_the_block_is_raised_once_the_block_has_finished():
+def test_ctrl_c_within_the_block_is_raised_once_the_block_has_finished(python_sigint):
     finished, before = [], signal.getsignal(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt) as raised:
         with interrupts_deferred():

@@ -100,7 +100,8 @@ def test_the_command_line_draws_the_targets_speed_up_to_2_m_s_under_the_users_en
     assert "test/cli/speeds-v0: 2 episodes, 40 steps" in capsys.readouterr().out
 
 
-def test_an_interrupt_during_a_write_lets_the_episode_be_written_in_full(tiny_root, tiny, tmp_path, monkeypatch):
+def test_an_interrupt_during_a_write_lets_the_episode_be_written_in_full(tiny_root, tiny, tmp_path, monkeypatch,
+                                                                       python_sigint):
     # Ctrl-C lands while the third episode is being appended: it is written whole, then the interrupt goes on.
     from uc_evt_bench.data import dataset as store
 
