@@ -19,6 +19,12 @@ rho - rho* [cm] over the steps where the target is visible. A positive value is 
 from the instruction's distance.
 
     python scripts/loss_causes.py --agent hievt --scenes Suburb,DesertRuins --episodes 10 --seed 7000000
+
+``--hand-over-hidden`` asks what a perfect search would leave: on every step whose mask shows no target pixel the
+privileged planned oracle (``uc_evt_bench.planned_oracle.PlannedOracle``, which walks the target's footsteps or
+plans round what is in the way) drives instead of the agent. Both act on every step, so the agent's memory and the
+oracle's footprints stay in step, and the agent takes over again as soon as the target shows. The losses left are
+those the agent makes with the target in its mask; ``handed over`` is the share of steps the oracle drove.
 """
 
 from __future__ import annotations
@@ -30,10 +36,13 @@ import math
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
+from uc_evt_bench.agents.protocol import act_function
+from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
 from uc_evt_bench.runner.replay import EpisodeReplay
 from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
+from uc_evt_bench.world.camera import target_box
 
 CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
 STILL_M = 0.2  # a tracker that got no farther than this over the final unseen stretch held still
@@ -67,9 +76,36 @@ def faces_hidden_target(cause: str | None, end_theta_deg: float, straight_way: b
     return cause == "hidden in view" and abs(end_theta_deg) <= VIEW_HALF_ANGLE_DEG and not straight_way
 
 
-def replay(agent, job) -> dict:
-    """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step."""
+class HandOverHidden:
+    """``agent`` while its mask shows the target, the planned oracle of ``env`` while it does not (privileged)."""
+
+    privileged = True
+
+    def __init__(self, agent, env):
+        self.agent_act, self.agent, self.oracle = act_function(agent), agent, PlannedOracle(env)
+        self.handed_over = 0
+
+    def reset(self, seed: int | None = None) -> None:
+        self.agent.reset(seed=seed)
+        self.seed, self.oracle_ready, self.handed_over = seed, False, 0
+
+    def act(self, observation, info):
+        if not self.oracle_ready:  # the oracle reads the layout, which the env's reset (after ours) makes
+            self.oracle.reset(self.seed)
+            self.oracle_ready = True
+        learned, planned = self.agent_act(observation, info), self.oracle.act(observation, info)
+        if target_box(observation["mask"]) is not None:
+            return learned
+        self.handed_over += 1
+        return planned
+
+
+def replay(agent, job, hand_over_hidden: bool = False) -> dict:
+    """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step; with
+    ``hand_over_hidden`` the planned oracle drives whenever the mask shows no target (``HandOverHidden``)."""
     episode = EpisodeReplay(agent, job)
+    if hand_over_hidden:
+        episode.agent = HandOverHidden(agent, episode.env)
     rows, positions = [], []
     for _obs, info, _action in episode:
         tracker = episode.env.unwrapped.world.tracker  # made by the reset
@@ -92,7 +128,8 @@ def replay(agent, job) -> dict:
             "hidden_still": still and cause == "hidden in view", "beyond_still": still and cause == "beyond 7.5 m",
             "faces_hidden": faces_hidden_target(cause, end_theta, straight_way),
             "turned_past": cause is not None and abs(end_theta) > 90.0,
-            "offsets": [r[0] - r[3] for r in rows if r[2]]}
+            "offsets": [r[0] - r[3] for r in rows if r[2]],
+            "handed_over": episode.agent.handed_over / max(length, 1) if hand_over_hidden else 0.0}
 
 
 def main() -> None:
@@ -102,23 +139,27 @@ def main() -> None:
     ap.add_argument("--scenes", default="all")
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
+    ap.add_argument("--hand-over-hidden", action="store_true",
+                    help="the planned oracle drives whenever the mask shows no target (what a perfect search leaves)")
     args = ap.parse_args()
     agent = build(resolve(args.agent))
     by_scene = collections.defaultdict(list)
     for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
-        by_scene[job.condition.key].append(replay(agent, job))
-    print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}")
+        by_scene[job.condition.key].append(replay(agent, job, args.hand_over_hidden))
+    over = ", the planned oracle driving whenever the mask shows no target" if args.hand_over_hidden else ""
+    print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}{over}")
     counted = ("hidden_still", "beyond_still", "faces_hidden", "turned_past")
     print(f"| cell | SR | {' | '.join(CAUSES)} | hidden, held still | beyond, held still | hidden, facing it, "
-          "no straight way | ended > 90° off | collision | median rho - rho* when seen [cm] |")
-    print("|---|---|" + "---|" * (len(CAUSES) + len(counted) + 2))
+          "no straight way | ended > 90° off | collision | median rho - rho* when seen [cm] | handed over |")
+    print("|---|---|" + "---|" * (len(CAUSES) + len(counted) + 3))
     for key, eps in by_scene.items():
         causes = collections.Counter(e["cause"] for e in eps if e["cause"])
         sr = np.mean([e["success"] for e in eps])  # the runner's SR: the episode reached its horizon
         offsets = np.concatenate([e["offsets"] for e in eps if e["offsets"]] or [[np.nan]])
         print(f"| {key} | {sr:.2f} | " + " | ".join(str(causes[c]) for c in CAUSES)
               + "".join(f" | {sum(e[k] for e in eps)}" for k in counted)
-              + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f} |", flush=True)
+              + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f}"
+              + f" | {np.mean([e['handed_over'] for e in eps]):.2f} |", flush=True)
 
 
 if __name__ == "__main__":

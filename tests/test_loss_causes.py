@@ -3,6 +3,7 @@
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from uc_evt_bench.runner.episode import make_env, run_episode
@@ -63,3 +64,47 @@ def test_the_replay_is_the_episode_the_runner_scores(agent):
     assert not replayed["faces_hidden"] or replayed["cause"] == "hidden in view"
     assert not replayed["turned_past"] or replayed["cause"] is not None
     assert len(replayed["offsets"]) > 0
+
+
+class _StandStill:
+    def reset(self, seed=None):
+        self.calls = 0
+
+    def act(self, observation):
+        self.calls += 1
+        return np.zeros(2, np.float32)
+
+
+def test_the_planned_oracle_drives_exactly_when_the_mask_shows_no_target():
+    from uc_evt_bench.planned_oracle import PlannedOracle
+
+    job = make_jobs("main", "Suburb", 1, seed=1_000_003)[0]
+    env, reference_env = make_env(job), make_env(job)
+    agent = _StandStill()
+    over = loss_causes.HandOverHidden(agent, env)
+    over.reset(seed=job.seed)
+    obs, info = env.reset(seed=job.seed)
+    reference_env.reset(seed=job.seed)
+    reference = PlannedOracle(reference_env)
+    reference.reset(job.seed)
+    assert (obs["mask"] == 255).all(axis=-1).any()  # the episode starts with the target in view
+    shown = over.act(obs, info)
+    assert np.array_equal(shown, [0.0, 0.0]) and over.handed_over == 0
+    blank = {**obs, "mask": np.zeros_like(obs["mask"])}  # the same step with the target gone from the mask
+    reference.act(obs, info)
+    hidden = over.act(blank, info)
+    np.testing.assert_array_equal(hidden, reference.act(blank, info))  # the oracle's own action, in step
+    assert hidden[0] > 0.0 and over.handed_over == 1  # 3-4.5 m from the target, the oracle walks towards it
+    assert agent.calls == 2  # the agent acted on both steps, so its memory stays in step
+    env.close(), reference_env.close()
+
+
+def test_the_hand_over_leaves_a_loss_made_with_the_target_in_the_mask():
+    # The random walk lets the target walk beyond 7.5 m while the mask still shows it: the oracle drives on the one
+    # step the target left the mask, and the loss is the same.
+    job = make_jobs("main", "Suburb", 1, seed=1_000_004, env_kwargs=(("max_steps", 200),))[0]
+    alone = loss_causes.replay(build(resolve("random")), job)
+    helped = loss_causes.replay(build(resolve("random")), job, hand_over_hidden=True)
+    assert alone["handed_over"] == 0.0
+    assert helped["handed_over"] == pytest.approx(1 / helped["length"])
+    assert alone["cause"] == helped["cause"] == "beyond 7.5 m"
