@@ -1,1 +1,1 @@
-"""The rule-based baselines: ``random``, ``state-pid`` (privileged oracle) and ``bbox-pid`` (paper, appendix D)."""
+"""The rule-based baselines: ``random``, ``state-pid`` and ``planned-oracle`` (privileged oracles) and ``bbox-pid`` (paper, appendix D)."""

@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.agents.protocol import act_function
+from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
@@ -87,12 +87,16 @@ class HandOverHidden:
 
     def reset(self, seed: int | None = None) -> None:
         self.agent.reset(seed=seed)
-        self.seed, self.oracle_ready, self.handed_over = seed, False, 0
+        self.seed, self.handed_over = seed, 0
+
+    def attach(self, env) -> None:
+        """After the env's reset: the oracle reads the new layout (and a privileged agent gets its own call)."""
+        self.oracle.reset(self.seed)
+        agent_attach = attach_function(self.agent)
+        if agent_attach is not None:
+            agent_attach(env)
 
     def act(self, observation, info):
-        if not self.oracle_ready:  # the oracle reads the layout, which the env's reset (after ours) makes
-            self.oracle.reset(self.seed)
-            self.oracle_ready = True
         learned, planned = self.agent_act(observation, info), self.oracle.act(observation, info)
         if target_box(observation["mask"]) is not None:
             return learned

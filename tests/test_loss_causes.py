@@ -84,6 +84,7 @@ def test_the_planned_oracle_drives_exactly_when_the_mask_shows_no_target():
     over = loss_causes.HandOverHidden(agent, env)
     over.reset(seed=job.seed)
     obs, info = env.reset(seed=job.seed)
+    over.attach(env)
     reference_env.reset(seed=job.seed)
     reference = PlannedOracle(reference_env)
     reference.reset(job.seed)

@@ -184,6 +184,17 @@ class PlannedOracle:
         return PathPlanner(grid_now, TRACKER_RADIUS_M)  # 4 ms on Suburb's 170 x 170 grid
 
 
+class PlannedAtTaskDistance(PlannedOracle):
+    """``PlannedOracle`` holding the instruction's distance (rho* up to 600 cm) instead of following within 250 cm:
+    the privileged agent ``planned-oracle``, a tracker that does the task and goes round what is in the way.
+
+    On the held-out main seeds (``--episodes 20 --seed 7000000``) it kept 179 of the 180 unseen-scene episodes,
+    as the 250 cm oracle did, with a higher AR (docs/scenes.md, "The planned oracle at the task's distance").
+    """
+
+    FOLLOW_WITHIN_CM = None
+
+
 def _segment_distance(p, a, b) -> float:
     """Distance from point ``p`` to the segment ``a``-``b``."""
     ax, ay = b[0] - a[0], b[1] - a[1]

@@ -43,6 +43,14 @@ def act_function(agent: Any) -> Callable[[Any, dict], Any]:
     return lambda observation, info: agent.act(observation)
 
 
+def attach_function(agent: Any) -> Callable[[Any], None] | None:
+    """A privileged agent's ``attach(env)``, or None: the runner hands it the episode's env after each reset, before
+    the first ``act``, so that it can read the world (the planned oracle reads the map it plans over). Only a
+    privileged agent is handed the env; an unprivileged one's ``attach`` is never called."""
+    attach = getattr(agent, "attach", None)
+    return attach if is_privileged(agent) and callable(attach) else None
+
+
 def observes_rgb(agent: Any) -> bool:
     """Whether the agent asked for the first-person RGB view beside the mask."""
     return bool(getattr(agent, "observes_rgb", False))

@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from uc_evt_bench.agents.protocol import act_function
+from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.mkl_branch import check_branch
@@ -87,6 +87,13 @@ def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, cloc
         raise AgentError(f"agent {agent_name!r} raised {type(e).__name__}: {e} in reset() of {where}\n"
                          f"{traceback.format_exc()}") from None
     obs, info = env.reset(seed=job.seed)
+    attach = attach_function(agent)
+    if attach is not None:
+        try:
+            attach(env)
+        except Exception as e:
+            raise AgentError(f"agent {agent_name!r} raised {type(e).__name__}: {e} in attach() of {where}\n"
+                             f"{traceback.format_exc()}") from None
     reset_info = info
     previous = np.zeros(2, dtype=np.float32)  # the tracker stands still until its first action arrives
     length, total, decisions, stale, act_s = 0, 0.0, 0, 0, []

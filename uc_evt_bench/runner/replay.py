@@ -11,7 +11,7 @@ from typing import Any, Iterator
 import gymnasium as gym
 import numpy as np
 
-from uc_evt_bench.agents.protocol import act_function
+from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.runner.episode import make_env
 from uc_evt_bench.runner.protocols import EpisodeJob
 
@@ -30,6 +30,9 @@ class EpisodeReplay:
         act = act_function(self.agent)
         self.agent.reset(seed=self.job.seed)
         obs, info = self.env.reset(seed=self.job.seed)
+        attach = attach_function(self.agent)
+        if attach is not None:
+            attach(self.env)
         done = False
         while not done:
             action = act(obs, info)
