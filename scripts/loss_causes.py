@@ -20,11 +20,13 @@ from the instruction's distance.
 
     python scripts/loss_causes.py --agent hievt --scenes Suburb,DesertRuins --episodes 10 --seed 7000000
 
-``--hand-over-hidden`` asks what a perfect search would leave: on every step whose mask shows no target pixel the
-privileged planned oracle (``uc_evt_bench.planned_oracle.PlannedOracle``, which walks the target's footsteps or
-plans round what is in the way) drives instead of the agent. Both act on every step, so the agent's memory and the
-oracle's footprints stay in step, and the agent takes over again as soon as the target shows. The losses left are
-those the agent makes with the target in its mask; ``handed over`` is the share of steps the oracle drove.
+``--hand-over hidden`` asks what a privileged search would leave: on every step whose mask shows no target pixel the
+planned oracle (``uc_evt_bench.planned_oracle.PlannedOracle``, which walks the target's footsteps or plans round
+what is in the way) drives instead of the agent. Both act on every step, so the agent's memory and the oracle's
+footprints stay in step, and the agent takes over again as soon as the target shows. The losses left are those
+the agent makes with the target in its mask. ``--hand-over hidden+pinned`` also lets the oracle drive for 2 s once
+0.5 s of the agent's forward commands have not moved the tracker (the true position says so). ``handed over`` is
+the share of steps the oracle drove.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
 from uc_evt_bench.world.camera import target_box
 
 CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
+HAND_OVERS = ("hidden", "hidden+pinned")
 STILL_M = 0.2  # a tracker that got no farther than this over the final unseen stretch held still
 
 
@@ -76,18 +79,23 @@ def faces_hidden_target(cause: str | None, end_theta_deg: float, straight_way: b
     return cause == "hidden in view" and abs(end_theta_deg) <= VIEW_HALF_ANGLE_DEG and not straight_way
 
 
-class HandOverHidden:
-    """``agent`` while its mask shows the target, the planned oracle of ``env`` while it does not (privileged)."""
+class HandOver:
+    """``agent``, but the planned oracle of ``env`` drives while the mask shows no target and, with ``pinned``, for
+    ``PINNED_DRIVE_STEPS`` once the agent's forward commands have not moved the tracker for ``PINNED_STEPS``
+    (privileged: the tracker's true position says it did not move)."""
 
     privileged = True
+    PINNED_STEPS, PINNED_MOVE_M, PINNED_FORWARD = 5, 0.01, 0.5  # 0.5 s of forward > 0.5 moving < 1 cm a step
+    PINNED_DRIVE_STEPS = 20  # then the oracle drives for 2 s
 
-    def __init__(self, agent, env):
-        self.agent_act, self.agent, self.oracle = act_function(agent), agent, PlannedOracle(env)
+    def __init__(self, agent, env, pinned: bool = False):
+        self.agent_act, self.agent, self.oracle, self.pinned = act_function(agent), agent, PlannedOracle(env), pinned
         self.handed_over = 0
 
     def reset(self, seed: int | None = None) -> None:
         self.agent.reset(seed=seed)
         self.seed, self.handed_over = seed, 0
+        self.last_xy, self.last_forward, self.still, self.driving_left = None, 0.0, 0, 0
 
     def attach(self, env) -> None:
         """After the env's reset: the oracle reads the new layout (and a privileged agent gets its own call)."""
@@ -98,18 +106,38 @@ class HandOverHidden:
 
     def act(self, observation, info):
         learned, planned = self.agent_act(observation, info), self.oracle.act(observation, info)
+        if self.pinned and self._pinned_now():
+            self.handed_over += 1
+            return planned
         if target_box(observation["mask"]) is not None:
+            self.last_forward = float(learned[0])
             return learned
         self.handed_over += 1
         return planned
 
+    def _pinned_now(self) -> bool:
+        """Whether the oracle drives this step for a pinned tracker (counting the agent's blocked forward steps)."""
+        tracker = self.oracle.world.tracker
+        xy, last, self.last_xy = (tracker.x, tracker.y), self.last_xy, (tracker.x, tracker.y)
+        blocked = last is not None and math.dist(xy, last) < self.PINNED_MOVE_M and self.last_forward > self.PINNED_FORWARD
+        self.still = self.still + 1 if blocked else 0
+        if self.still >= self.PINNED_STEPS:
+            self.driving_left, self.still = self.PINNED_DRIVE_STEPS, 0
+        self.last_forward = 0.0  # until the agent's own command is taken again
+        if self.driving_left > 0:
+            self.driving_left -= 1
+            return True
+        return False
 
-def replay(agent, job, hand_over_hidden: bool = False) -> dict:
-    """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step; with
-    ``hand_over_hidden`` the planned oracle drives whenever the mask shows no target (``HandOverHidden``)."""
+
+def replay(agent, job, hand_over: str | None = None) -> dict:
+    """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step; with ``hand_over``
+    (``"hidden"`` or ``"hidden+pinned"``) the planned oracle drives as ``HandOver`` says."""
     episode = EpisodeReplay(agent, job)
-    if hand_over_hidden:
-        episode.agent = HandOverHidden(agent, episode.env)
+    if hand_over is not None:
+        if hand_over not in HAND_OVERS:
+            raise ValueError(f"hand_over must be one of {HAND_OVERS} or None, got {hand_over!r}")
+        episode.agent = HandOver(agent, episode.env, pinned=hand_over == "hidden+pinned")
     rows, positions = [], []
     for _obs, info, _action in episode:
         tracker = episode.env.unwrapped.world.tracker  # made by the reset
@@ -133,7 +161,7 @@ def replay(agent, job, hand_over_hidden: bool = False) -> dict:
             "faces_hidden": faces_hidden_target(cause, end_theta, straight_way),
             "turned_past": cause is not None and abs(end_theta) > 90.0,
             "offsets": [r[0] - r[3] for r in rows if r[2]],
-            "handed_over": episode.agent.handed_over / max(length, 1) if hand_over_hidden else 0.0}
+            "handed_over": episode.agent.handed_over / max(length, 1) if hand_over else 0.0}
 
 
 def main() -> None:
@@ -143,14 +171,17 @@ def main() -> None:
     ap.add_argument("--scenes", default="all")
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
-    ap.add_argument("--hand-over-hidden", action="store_true",
-                    help="the planned oracle drives whenever the mask shows no target (what a perfect search leaves)")
+    ap.add_argument("--hand-over", choices=HAND_OVERS, default=None,
+                    help="the planned oracle drives whenever the mask shows no target (hidden), and for 2 s once "
+                         "the tracker is pinned (hidden+pinned)")
     args = ap.parse_args()
     agent = build(resolve(args.agent))
     by_scene = collections.defaultdict(list)
     for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
-        by_scene[job.condition.key].append(replay(agent, job, args.hand_over_hidden))
-    over = ", the planned oracle driving whenever the mask shows no target" if args.hand_over_hidden else ""
+        by_scene[job.condition.key].append(replay(agent, job, args.hand_over))
+    over = {None: "", "hidden": ", the planned oracle driving whenever the mask shows no target",
+            "hidden+pinned": ", the planned oracle driving whenever the mask shows no target or the tracker is pinned"
+            }[args.hand_over]
     print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}{over}")
     counted = ("hidden_still", "beyond_still", "faces_hidden", "turned_past")
     print(f"| cell | SR | {' | '.join(CAUSES)} | hidden, held still | beyond, held still | hidden, facing it, "

@@ -81,7 +81,7 @@ def test_the_planned_oracle_drives_exactly_when_the_mask_shows_no_target():
     job = make_jobs("main", "Suburb", 1, seed=1_000_003)[0]
     env, reference_env = make_env(job), make_env(job)
     agent = _StandStill()
-    over = loss_causes.HandOverHidden(agent, env)
+    over = loss_causes.HandOver(agent, env)
     over.reset(seed=job.seed)
     obs, info = env.reset(seed=job.seed)
     over.attach(env)
@@ -105,7 +105,33 @@ def test_the_hand_over_leaves_a_loss_made_with_the_target_in_the_mask():
     # step the target left the mask, and the loss is the same.
     job = make_jobs("main", "Suburb", 1, seed=1_000_004, env_kwargs=(("max_steps", 200),))[0]
     alone = loss_causes.replay(build(resolve("random")), job)
-    helped = loss_causes.replay(build(resolve("random")), job, hand_over_hidden=True)
+    helped = loss_causes.replay(build(resolve("random")), job, hand_over="hidden")
     assert alone["handed_over"] == 0.0
     assert helped["handed_over"] == pytest.approx(1 / helped["length"])
     assert alone["cause"] == helped["cause"] == "beyond 7.5 m"
+
+
+def test_a_tracker_pinned_for_half_a_second_under_forward_commands_is_driven_by_the_oracle_for_2_s():
+    job = make_jobs("main", "FlexibleRoom", 1, seed=1_000_005)[0]
+    env = make_env(job)
+    over = loss_causes.HandOver(_StandStill(), env, pinned=True)
+    over.reset(seed=job.seed)
+    env.reset(seed=job.seed)
+    over.attach(env)
+    tracker = env.unwrapped.world.tracker
+
+    def step(forward, moved_m=0.0):
+        tracker.x += moved_m
+        over.last_forward = forward  # as act() leaves it after the agent's own command was taken
+        return over._pinned_now()
+
+    assert not step(1.0)  # the first step has nothing to compare with
+    assert [step(1.0) for _ in range(4)] == [False] * 4  # 4 steps unmoved: 0.4 s
+    assert not step(1.0, moved_m=0.02)  # 2 cm: it moved, the count starts again
+    assert [step(1.0) for _ in range(4)] == [False] * 4
+    assert not step(0.4)  # a forward command of 0.4 does not count as pushing
+    assert [step(1.0) for _ in range(4)] == [False] * 4
+    assert step(1.0)  # the 5th unmoved push in a row
+    assert [step(0.0) for _ in range(19)] == [True] * 19  # the oracle drives 20 steps, whatever the agent asks
+    assert not step(0.0)
+    env.close()
