@@ -3,7 +3,9 @@
 ``PlannedOracle`` is the feasibility check of the scenes (``scripts/scene_table.py --oracle planned``): can a tracker
 keep the target for 500 steps? ``PIDUnlessHidden`` is a teacher for offline data (``data.collect --expert
 pid-planned``): the paper's PID wherever it can see or walk straight to the target, the planned chase only while the
-target is hidden behind something. Both are privileged: they read the world.
+target is hidden behind something. ``PlannedAtTaskDistance`` is ``PlannedOracle`` at the instruction's distance: the
+agent ``planned-oracle`` and the teacher of ``data.collect --expert planned-oracle``. All are privileged: they read
+the world.
 """
 
 from __future__ import annotations
@@ -124,6 +126,10 @@ class PlannedOracle:
         self._watch_for_stall(linear)
         return np.array([linear, np.clip(right_deg / turn_per_step, -1.0, 1.0)], dtype=np.float32)
 
+    def new_goal(self) -> None:
+        """A goal switch (as a data teacher): restart the PID (no derivative kick); a chase under way goes on."""
+        self.pid.reset()
+
     def _planned_route(self, start, goal, in_line, planner) -> list[tuple[float, float]]:
         """The shortest way to the target (``in_line``: the people on the straight walk; ``planner``: round them)."""
         # Round the cars and the people standing on the static path, where they stand now, unless that fails
@@ -236,7 +242,3 @@ class PIDUnlessHidden(PlannedOracle):
             self.path, self.last_xy = [], None  # a later chase plans afresh and starts its stall watch anew
             return self.pid.act(observation, info)
         return super().act(observation, info)
-
-    def new_goal(self) -> None:
-        """A goal switch: restart the PID (no derivative kick); a chase under way goes on."""
-        self.pid.reset()

@@ -70,7 +70,7 @@ def test_an_unknown_expert_is_refused_with_the_known_ones():
     from uc_evt_bench.data.episode import TeacherConfig
     from uc_evt_bench.data.teacher import make_expert
 
-    with pytest.raises(ValueError, match=r"expert must be one of \('state-pid', 'pid-planned'\), got 'planned'"):
+    with pytest.raises(ValueError, match=r"expert must be one of \('state-pid', 'pid-planned', 'planned-oracle'\), got 'planned'"):
         TeacherConfig(expert="planned")
     with pytest.raises(ValueError, match="expert must be one of"):
         make_expert("pid")
@@ -93,4 +93,29 @@ def test_the_planned_expert_gets_the_teachers_goal_not_the_envs():
     expected = reference.act(None, {**info, "goal_rho": 580.0, "goal_theta": -20.0})
     assert not noisy and np.array_equal(action, expected)
     assert not np.array_equal(expected, reference.act(None, info))  # the env's own goal would give another action
+    env.close()
+
+
+def test_the_planned_oracle_expert_holds_the_teachers_goal_and_keeps_its_chase_over_a_switch():
+    import gymnasium as gym
+
+    import uc_evt_bench  # noqa: F401
+    from uc_evt_bench.data.teacher import make_expert
+    from uc_evt_bench.planned_oracle import PlannedAtTaskDistance
+
+    env = gym.make("UCEVT-Supermarket-v0")
+    _obs, info = env.reset(seed=5)
+    expert = make_expert("planned-oracle", env)
+    assert type(expert) is PlannedAtTaskDistance and expert.FOLLOW_WITHIN_CM is None
+    teacher = NoisyPIDTeacher(np.random.default_rng(0), random_prob=0.0, expert=expert)
+    reference = make_expert("planned-oracle", env)
+    for _ in range(3):  # the same steps as the oracle alone, towards the teacher's goal
+        action, noisy = teacher.act(info["rho"], info["theta"], Goal(560.0, 10.0), info)
+        expected = reference.act(None, {**info, "goal_rho": 560.0, "goal_theta": 10.0})
+        assert not noisy and np.array_equal(action, expected)
+        _obs, _r, _t, _tr, info = env.step(action)
+    footprints = list(expert.trail)
+    assert footprints  # it saw the target and recorded where it walked
+    teacher.new_goal()
+    assert list(expert.trail) == footprints  # a switch restarts the PID, not the chase
     env.close()

@@ -37,20 +37,23 @@ def goal_at(schedule: list[GoalSwitch], step: int) -> Goal:
     return [s.goal for s in schedule if s.step <= step][-1]
 
 
-EXPERTS = ("state-pid", "pid-planned")  # the paper's teacher; the PID with a planned chase round what hides the target
+# The paper's teacher; the PID with a planned chase round what hides the target; the planned oracle at the
+# instruction's distance, which goes round whatever blocks the straight way, seen or not.
+EXPERTS = ("state-pid", "pid-planned", "planned-oracle")
 
 
 def make_expert(name: str, env=None):
-    """The teacher's noise-free policy: ``"state-pid"`` (appendix C, Table 5) or ``"pid-planned"``
-    (``planned_oracle.PIDUnlessHidden``, not in the paper; it reads ``env``'s world, so make it after a reset)."""
+    """The teacher's noise-free policy: ``"state-pid"`` (appendix C, Table 5), ``"pid-planned"``
+    (``planned_oracle.PIDUnlessHidden``) or ``"planned-oracle"`` (``planned_oracle.PlannedAtTaskDistance``); the
+    last two are not in the paper and read ``env``'s world, so make them after a reset."""
     if name == "state-pid":
         return StatePIDOracle()
-    if name == "pid-planned":
-        from uc_evt_bench.planned_oracle import PIDUnlessHidden  # imports the world's planner
+    if name in ("pid-planned", "planned-oracle"):
+        from uc_evt_bench.planned_oracle import PIDUnlessHidden, PlannedAtTaskDistance  # imports the world's planner
 
         if env is None:
-            raise ValueError("the 'pid-planned' expert reads the world: pass the env (after its reset)")
-        expert = PIDUnlessHidden(env)
+            raise ValueError(f"the {name!r} expert reads the world: pass the env (after its reset)")
+        expert = (PIDUnlessHidden if name == "pid-planned" else PlannedAtTaskDistance)(env)
         expert.reset()
         return expert
     raise ValueError(f"expert must be one of {EXPERTS}, got {name!r}")
