@@ -131,8 +131,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--fixed-goal", type=float, nargs=2, metavar=("RHO_CM", "THETA_DEG"), default=None,
                    help="one goal for every step (an ensembled-RL member's data, appendix D), e.g. 200 0")
     p.add_argument("--expert", choices=EXPERTS, default=TeacherConfig.expert,
-                   help="the teacher's noise-free policy: the paper's state PID, or the PID with a planned chase "
-                        "round whatever hides the target (not in the paper)")
+                   help="the teacher's noise-free policy: the paper's state PID; the PID with a planned chase "
+                        "round whatever hides the target; or the planned oracle at the instruction's distance, which "
+                        "goes round whatever blocks the straight way (the last two not in the paper)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])
