@@ -1,1 +1,2 @@
-"""The rule-based baselines: ``random``, ``state-pid`` and ``planned-oracle`` (privileged oracles) and ``bbox-pid`` (paper, appendix D)."""
+"""The rule-based baselines: ``random``, ``bbox-pid`` (paper, appendix D) and the privileged oracles ``state-pid``
+and ``planned-oracle``."""

@@ -1,4 +1,4 @@
-"""The privileged planned oracle under its benchmark name ``planned-oracle``: does the task, round what is in the way."""
+"""The privileged planned oracle under its benchmark name ``planned-oracle``: the task, round what blocks the way."""
 
 from __future__ import annotations
 

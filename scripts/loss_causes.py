@@ -119,7 +119,8 @@ class HandOver:
         """Whether the oracle drives this step for a pinned tracker (counting the agent's blocked forward steps)."""
         tracker = self.oracle.world.tracker
         xy, last, self.last_xy = (tracker.x, tracker.y), self.last_xy, (tracker.x, tracker.y)
-        blocked = last is not None and math.dist(xy, last) < self.PINNED_MOVE_M and self.last_forward > self.PINNED_FORWARD
+        pushed = self.last_forward > self.PINNED_FORWARD
+        blocked = last is not None and math.dist(xy, last) < self.PINNED_MOVE_M and pushed
         self.still = self.still + 1 if blocked else 0
         if self.still >= self.PINNED_STEPS:
             self.driving_left, self.still = self.PINNED_DRIVE_STEPS, 0

@@ -70,7 +70,8 @@ def test_an_unknown_expert_is_refused_with_the_known_ones():
     from uc_evt_bench.data.episode import TeacherConfig
     from uc_evt_bench.data.teacher import make_expert
 
-    with pytest.raises(ValueError, match=r"expert must be one of \('state-pid', 'pid-planned', 'planned-oracle'\), got 'planned'"):
+    known = r"\('state-pid', 'pid-planned', 'planned-oracle'\)"
+    with pytest.raises(ValueError, match=rf"expert must be one of {known}, got 'planned'"):
         TeacherConfig(expert="planned")
     with pytest.raises(ValueError, match="expert must be one of"):
         make_expert("pid")
