@@ -3,7 +3,13 @@
 import csv
 import dataclasses
 import math
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +23,7 @@ from uc_evt_bench.hievt.agap.replay import OfflineData
 from uc_evt_bench.hievt.agap.train import load_data, parse_args, this_machine, train
 from uc_evt_bench.runner.results import cpu_kind
 
+REPO = Path(__file__).resolve().parents[2]
 SMALL = CQLConfig(batch_size=4, seq_len=8, cql_n_actions=3, lr=1e-3)
 
 
@@ -246,3 +253,57 @@ def test_dataset_ids_are_checked_and_one_stays_a_string():
         TrainConfig(dataset_id=("a/b-v0", "a/b-v0"))
     with pytest.raises(ValueError, match="Minari dataset id"):
         TrainConfig(dataset_id=())
+
+
+def test_ctrl_c_inside_an_update_keeps_it_and_the_resumed_run_goes_on_exactly(tmp_path, data, monkeypatch,
+                                                                             python_sigint):
+    # Ctrl-C lands in the middle of update 3 of a run that checkpoints every 4: update 3 finishes, is logged and
+    # saved, and a run resumed from there ends where a run never stopped does.
+    straight = train(_cfg(tmp_path, "straight", updates=6, checkpoint_every=4, snapshot_every=3), data=data,
+                     progress=False)
+    real_update, calls = CQLSAC.update, []
+
+    def update_interrupted(self, batch):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.2)  # the interrupt is delivered here, mid-update, unless held back
+        return real_update(self, batch)
+
+    monkeypatch.setattr(CQLSAC, "update", update_interrupted)
+    cfg = _cfg(tmp_path, "stopped", updates=6, checkpoint_every=4, snapshot_every=3)
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, data=data, progress=False)
+    monkeypatch.setattr(CQLSAC, "update", real_update)
+    run = tmp_path / "stopped"
+    assert len(calls) == 3 and torch.load(run / "checkpoint.pt", weights_only=True)["update"] == 3
+    assert load_policy(run / "policy_3.pt").training["update"] == 3  # the snapshot due at 3 was written
+    with open(run / "log.csv", newline="") as f:
+        assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 3]  # the losses of update 3 are logged
+    train(cfg, data=data, progress=False)
+    a = torch.load(straight / "checkpoint.pt", weights_only=True)["algo"]
+    b = torch.load(run / "checkpoint.pt", weights_only=True)["algo"]
+    for name in ("trunk", "actor", "critic", "critic_target"):
+        for key in a[name]:
+            assert torch.equal(a[name][key], b[name][key]), (name, key)
+    with open(run / "log.csv", newline="") as f:
+        assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 3, 4, 6]
+
+
+def test_a_terminated_training_command_says_what_it_kept_and_exits_143(tmp_path, tiny_root):
+    args = [sys.executable, "-m", "uc_evt_bench.hievt.train", "--datasets-root", str(tiny_root), "--dataset-id",
+            "test/flexibleroom/tiny-v0", "--run-dir", str(tmp_path / "run"), "--updates", "100000", "--batch-size",
+            "4", "--seq-len", "8", "--cql-n-actions", "3", "--eval-every", "0", "--checkpoint-every", "100000",
+            "--log-every", "1", "--plot", "false"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in [str(REPO), os.environ.get("PYTHONPATH", "")] if p)}
+    proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log, deadline = tmp_path / "run" / "log.csv", time.monotonic() + 120
+    while (not log.exists() or log.read_text().count("\n") < 3) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the header and two updates' rows
+    proc.send_signal(signal.SIGTERM)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    update = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["update"]
+    assert update >= 2 and f"terminated; updates 1-{update} are kept in {tmp_path / 'run' / 'checkpoint.pt'}" in err
+    with open(log, newline="") as f:
+        assert int(list(csv.DictReader(f))[-1]["update"]) == update

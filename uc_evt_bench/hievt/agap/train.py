@@ -5,7 +5,8 @@
 A run directory holds ``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything needed to resume),
 ``policy.pt`` (the inference policy) and ``policy_<update>.pt`` every ``--snapshot-every`` updates. Running
 again with the same ``--run-dir`` resumes from the checkpoint (``--updates`` may grow); the network, algorithm,
-dataset and seed must be those of the checkpoint.
+dataset and seed must be those of the checkpoint. Ctrl-C or SIGTERM ends a run between two updates and writes
+the checkpoint first, so a resumed run goes on exactly as if it had not been stopped.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import csv
 import dataclasses
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -32,6 +34,7 @@ from uc_evt_bench.hievt.agap.evaluate import evaluate
 from uc_evt_bench.hievt.agap.plot import plot_curves
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 from uc_evt_bench.hievt.agap.replay import OfflineData
+from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
 from uc_evt_bench.runner.results import cpu_kind
 
 CHECKPOINT_FORMAT = "agap-checkpoint-v1"
@@ -83,37 +86,62 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
         log.write({"update": 0, "wall_s": 0.0, **evaluate(env, policy.reset, policy.act, cfg.eval_episodes)})
     sums: dict[str, float] = {}
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
-    for u in range(done + 1, cfg.updates + 1):
-        batch = data.sample(rng, starts, cfg.cql.batch_size, window)
-        batch = random_shift(random_occlusion(batch, cfg.cql.occlude_prob, cfg.cql.occlude_steps, rng),
-                             cfg.cql.shift_px)
-        for k, v in algo.update(batch).items():
-            sums[k] = sums.get(k, 0.0) + v
-        bar.update()
-        evaluating = bool(cfg.eval_every) and u % cfg.eval_every == 0
-        if u % cfg.log_every == 0 or evaluating or u == cfg.updates:
-            row = {"update": u, "wall_s": time.perf_counter() - t0, **{k: v / (u - log.last) for k, v in sums.items()}}
-            if evaluating:
-                row.update(evaluate(env, policy.reset, policy.act, cfg.eval_episodes))
-            log.write(row)
-            bar.set_postfix(bellman=f"{row['bellman']:.3g}", cql=f"{row['cql']:.3g}",
-                            **({"iou": f"{row['eval_iou']:.3f}"} if evaluating else {}))
-            sums = {}
-        saving = u % cfg.checkpoint_every == 0 or u == cfg.updates
-        snapshot = bool(cfg.snapshot_every) and u % cfg.snapshot_every == 0
-        if saving or snapshot:
-            # how the files written now were made
-            policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}
-        if saving:
-            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines)
-        if snapshot:
-            _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
-        if cfg.plot and (evaluating or u == cfg.updates):
-            plot_curves(run / "log.csv", run / "curves.png")
-    bar.close()
-    if env is not None:
-        env.close()
+    saved = done  # the update checkpoint.pt holds
+    try:
+        for u in range(done + 1, cfg.updates + 1):
+            # Ctrl-C or SIGTERM lands between updates, never inside one: the state saved below is update u's whole
+            with interrupts_deferred():
+                batch = data.sample(rng, starts, cfg.cql.batch_size, window)
+                batch = random_shift(random_occlusion(batch, cfg.cql.occlude_prob, cfg.cql.occlude_steps, rng),
+                                     cfg.cql.shift_px)
+                for k, v in algo.update(batch).items():
+                    sums[k] = sums.get(k, 0.0) + v
+                done = u
+            bar.update()
+            evaluating = bool(cfg.eval_every) and u % cfg.eval_every == 0
+            wall_s = time.perf_counter() - t0  # before the evaluation, as the losses' time
+            scores = evaluate(env, policy.reset, policy.act, cfg.eval_episodes) if evaluating else {}  # may be cut
+            with interrupts_deferred():
+                if u % cfg.log_every == 0 or evaluating or u == cfg.updates:
+                    row = _log_row(log, u, wall_s, sums, scores)
+                    bar.set_postfix(bellman=f"{row['bellman']:.3g}", cql=f"{row['cql']:.3g}",
+                                    **({"iou": f"{row['eval_iou']:.3f}"} if evaluating else {}))
+                saving = u % cfg.checkpoint_every == 0 or u == cfg.updates
+                snapshot = bool(cfg.snapshot_every) and u % cfg.snapshot_every == 0
+                if saving or snapshot:
+                    # how the files written now were made
+                    policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}
+                if saving:
+                    _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines)
+                    saved = u
+                if snapshot:
+                    _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
+            if cfg.plot and (evaluating or u == cfg.updates):
+                plot_curves(run / "log.csv", run / "curves.png")
+    except KeyboardInterrupt:  # keep every finished update: the run resumes from here, as from any checkpoint
+        with interrupts_deferred():
+            if done > saved:
+                if log.last < done:
+                    _log_row(log, done, time.perf_counter() - t0, sums, {})
+                policy.training = {"update": done, "config": cfg.to_dict(), "machines": machines}
+                _save(run, cfg, algo, rng, policy, done, time.perf_counter() - t0, machines)
+                snapshot = run / f"policy_{done}.pt"  # cut in the evaluation before it was written
+                if cfg.snapshot_every and done % cfg.snapshot_every == 0 and not snapshot.exists():
+                    _write_atomically(run, snapshot.name, policy.to_dict())
+        raise
+    finally:
+        bar.close()
+        if env is not None:
+            env.close()
     return run
+
+
+def _log_row(log: "_CSVLog", update: int, wall_s: float, sums: dict[str, float], scores: dict) -> dict:
+    """Writes the losses averaged over the updates since the last row (``sums`` is emptied) and any scores."""
+    row = {"update": update, "wall_s": wall_s, **{k: v / (update - log.last) for k, v in sums.items()}, **scores}
+    log.write(row)
+    sums.clear()
+    return row
 
 
 def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator) -> tuple[int, float, list]:
@@ -201,7 +229,16 @@ def parse_args(argv: list[str] | None = None) -> TrainConfig:
 
 def main(argv: list[str] | None = None) -> None:
     cfg = parse_args(argv)
-    run = train(cfg)
+    try:
+        with sigterm_as_interrupt():
+            run = train(cfg)
+    except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
+        checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
+        kept = (f"updates 1-{torch.load(checkpoint, map_location='cpu', weights_only=True)['update']} are kept in "
+                f"{checkpoint}" if checkpoint.exists() else "no update had finished")
+        print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; {kept}; rerun the same command "
+              "to resume.", file=sys.stderr)
+        raise SystemExit(exit_code(e)) from None
     print(f"run: {run} (log.csv, curves.png, checkpoint.pt, policy.pt)")
 
 
