@@ -42,6 +42,15 @@ def _cfg(tmp_path, name, **kw):
     return TrainConfig(**{**base, **kw})
 
 
+def _assert_same_networks(run_a, run_b):
+    """The two runs' checkpoints hold bit-identical networks."""
+    a = torch.load(run_a / "checkpoint.pt", weights_only=True)["algo"]
+    b = torch.load(run_b / "checkpoint.pt", weights_only=True)["algo"]
+    for name in ("trunk", "actor", "critic", "critic_target"):
+        for key in a[name]:
+            assert torch.equal(a[name][key], b[name][key]), (name, key)
+
+
 def test_sequences_stay_inside_episodes(data):
     starts = data.sequence_starts(8)
     batch = data.sample(np.random.default_rng(0), starts, 64, 8)
@@ -81,11 +90,7 @@ def test_resume_continues_exactly_and_refuses_another_config(tmp_path, data):
     with open(tmp_path / "resumed" / "log.csv", "a") as f:  # a row logged after the checkpoint, then killed
         f.write("3" + "," * 12 + "\n")
     resumed = train(_cfg(tmp_path, "resumed", updates=4), data=data, progress=False)
-    a = torch.load(straight / "checkpoint.pt", weights_only=True)["algo"]
-    b = torch.load(resumed / "checkpoint.pt", weights_only=True)["algo"]
-    for name in ("trunk", "actor", "critic", "critic_target"):
-        for key in a[name]:
-            assert torch.equal(a[name][key], b[name][key]), (name, key)
+    _assert_same_networks(straight, resumed)
     with open(resumed / "log.csv", newline="") as f:
         assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 4]
     assert torch.load(resumed / "checkpoint.pt", weights_only=True)["machines"] == [this_machine()]  # one machine
@@ -281,11 +286,7 @@ def test_ctrl_c_inside_an_update_keeps_it_and_the_resumed_run_goes_on_exactly(tm
     with open(run / "log.csv", newline="") as f:
         assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 3]  # the losses of update 3 are logged
     train(cfg, data=data, progress=False)
-    a = torch.load(straight / "checkpoint.pt", weights_only=True)["algo"]
-    b = torch.load(run / "checkpoint.pt", weights_only=True)["algo"]
-    for name in ("trunk", "actor", "critic", "critic_target"):
-        for key in a[name]:
-            assert torch.equal(a[name][key], b[name][key]), (name, key)
+    _assert_same_networks(straight, run)
     with open(run / "log.csv", newline="") as f:
         assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 3, 4, 6]
 

@@ -125,9 +125,9 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
                     _log_row(log, done, time.perf_counter() - t0, sums, {})
                 policy.training = {"update": done, "config": cfg.to_dict(), "machines": machines}
                 _save(run, cfg, algo, rng, policy, done, time.perf_counter() - t0, machines)
-                snapshot = run / f"policy_{done}.pt"  # cut in the evaluation before it was written
-                if cfg.snapshot_every and done % cfg.snapshot_every == 0 and not snapshot.exists():
-                    _write_atomically(run, snapshot.name, policy.to_dict())
+                due = run / f"policy_{done}.pt"  # a snapshot the interrupt cut off in the evaluation before it
+                if cfg.snapshot_every and done % cfg.snapshot_every == 0 and not due.exists():
+                    _write_atomically(run, due.name, policy.to_dict())
         raise
     finally:
         bar.close()
@@ -136,7 +136,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     return run
 
 
-def _log_row(log: "_CSVLog", update: int, wall_s: float, sums: dict[str, float], scores: dict) -> dict:
+def _log_row(log: _CSVLog, update: int, wall_s: float, sums: dict[str, float], scores: dict) -> dict:
     """Writes the losses averaged over the updates since the last row (``sums`` is emptied) and any scores."""
     row = {"update": update, "wall_s": wall_s, **{k: v / (update - log.last) for k, v in sums.items()}, **scores}
     log.write(row)
