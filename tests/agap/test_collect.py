@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from child_processes import AVAILABLE as PROC_AVAILABLE, alive, children
+from interrupting import interrupted_on_call
 from uc_evt_bench.data.collect import CollectConfig, collect
 from uc_evt_bench.data.dataset import collection_config, datasets_root, episode_seeds, replay_masks
 from uc_evt_bench.data.episode import collect_episode
@@ -106,15 +107,7 @@ def test_an_interrupt_during_a_write_lets_the_episode_be_written_in_full(tiny_ro
     from uc_evt_bench.data import dataset as store
 
     dataset_id, config, _ = tiny
-    real_append, appends = store.append_episodes, []
-
-    def append_interrupted(ds, buffers):
-        appends.append(1)
-        if len(appends) == 2:
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.2)  # the interrupt is delivered here, mid-write, unless held back
-        real_append(ds, buffers)
-
+    append_interrupted, _appends = interrupted_on_call(store.append_episodes, 2)
     monkeypatch.setattr(store, "append_episodes", append_interrupted)
     before = signal.getsignal(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt):

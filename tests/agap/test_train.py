@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import torch
 
+from interrupting import interrupted_on_call
 from uc_evt_bench.data.collect import CollectConfig, collect
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
@@ -266,15 +267,8 @@ def test_ctrl_c_inside_an_update_keeps_it_and_the_resumed_run_goes_on_exactly(tm
     # saved, and a run resumed from there ends where a run never stopped does.
     straight = train(_cfg(tmp_path, "straight", updates=6, checkpoint_every=4, snapshot_every=3), data=data,
                      progress=False)
-    real_update, calls = CQLSAC.update, []
-
-    def update_interrupted(self, batch):
-        calls.append(1)
-        if len(calls) == 3:
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.2)  # the interrupt is delivered here, mid-update, unless held back
-        return real_update(self, batch)
-
+    real_update = CQLSAC.update
+    update_interrupted, calls = interrupted_on_call(real_update, 3)
     monkeypatch.setattr(CQLSAC, "update", update_interrupted)
     cfg = _cfg(tmp_path, "stopped", updates=6, checkpoint_every=4, snapshot_every=3)
     with pytest.raises(KeyboardInterrupt):
