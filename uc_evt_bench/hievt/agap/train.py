@@ -87,6 +87,14 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     sums: dict[str, float] = {}
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
     saved = done  # the update checkpoint.pt holds
+
+    def write_files(u: int, checkpoint: bool, snapshot: bool) -> None:
+        policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}  # how the files were made
+        if checkpoint:
+            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines)
+        if snapshot:
+            _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
+
     try:
         for u in range(done + 1, cfg.updates + 1):
             # Ctrl-C or SIGTERM lands between updates, never inside one: the state saved below is update u's whole
@@ -109,13 +117,8 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
                 saving = u % cfg.checkpoint_every == 0 or u == cfg.updates
                 snapshot = bool(cfg.snapshot_every) and u % cfg.snapshot_every == 0
                 if saving or snapshot:
-                    # how the files written now were made
-                    policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}
-                if saving:
-                    _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines)
-                    saved = u
-                if snapshot:
-                    _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
+                    write_files(u, saving, snapshot)
+                saved = u if saving else saved
             if cfg.plot and (evaluating or u == cfg.updates):
                 plot_curves(run / "log.csv", run / "curves.png")
     except KeyboardInterrupt:  # keep every finished update: the run resumes from here, as from any checkpoint
@@ -123,11 +126,9 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
             if done > saved:
                 if log.last < done:
                     _log_row(log, done, time.perf_counter() - t0, sums, {})
-                policy.training = {"update": done, "config": cfg.to_dict(), "machines": machines}
-                _save(run, cfg, algo, rng, policy, done, time.perf_counter() - t0, machines)
-                due = run / f"policy_{done}.pt"  # a snapshot the interrupt cut off in the evaluation before it
-                if cfg.snapshot_every and done % cfg.snapshot_every == 0 and not due.exists():
-                    _write_atomically(run, due.name, policy.to_dict())
+                # the checkpoint, and the snapshot that was due if the interrupt cut the evaluation before it
+                due = bool(cfg.snapshot_every) and done % cfg.snapshot_every == 0
+                write_files(done, True, due and not (run / f"policy_{done}.pt").exists())
         raise
     finally:
         bar.close()
