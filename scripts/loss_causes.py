@@ -26,7 +26,11 @@ what is in the way) drives instead of the agent. Both act on every step, so the 
 footprints stay in step, and the agent takes over again as soon as the target shows. The losses left are those
 the agent makes with the target in its mask. ``--hand-over hidden+pinned`` also lets the oracle drive for 2 s once
 0.5 s of the agent's forward commands have not moved the tracker (the true position says so). ``handed over`` is
-the share of steps the oracle drove.
+the share of steps the oracle drove. ``--hand-over blocked`` asks what going round what blocks the straight way
+would give: the oracle also drives whenever it would itself leave the PID for its chase (the target out of the env's
+view, or the straight walk to it blocked on the map, people on it counted); ``--hand-over blocked-in-mask`` instead
+whenever the mask shows something on the straight walk (``uc_evt_bench.hievt.corridor.BlockedWalkWatch``, the test
+an agent can make).
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.agents.protocol import act_function, attach_function
+from uc_evt_bench.hievt.corridor import BlockedWalkWatch
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
@@ -47,7 +52,8 @@ from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
 from uc_evt_bench.world.camera import target_box
 
 CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
-HAND_OVERS = ("hidden", "hidden+pinned")
+HAND_OVERS = ("hidden", "hidden+pinned", "blocked", "blocked-in-mask")
+BLOCKED_BY = {"blocked": "map", "blocked-in-mask": "mask"}  # who says the straight walk is blocked
 STILL_M = 0.2  # a tracker that got no farther than this over the final unseen stretch held still
 
 
@@ -82,18 +88,23 @@ def faces_hidden_target(cause: str | None, end_theta_deg: float, straight_way: b
 class HandOver:
     """``agent``, but the planned oracle of ``env`` drives while the mask shows no target and, with ``pinned``, for
     ``PINNED_DRIVE_STEPS`` once the agent's forward commands have not moved the tracker for ``PINNED_STEPS``
-    (privileged: the tracker's true position says it did not move)."""
+    (privileged: the tracker's true position says it did not move). With ``blocked="map"`` it also drives whenever
+    it chases (it would leave the PID: the straight walk blocked on the map, or the target out of the env's view);
+    with ``blocked="mask"`` whenever the mask's corridor test says the straight walk is blocked."""
 
     privileged = True
     PINNED_STEPS, PINNED_MOVE_M, PINNED_FORWARD = 5, 0.01, 0.5  # 0.5 s of forward > 0.5 moving < 1 cm a step
     PINNED_DRIVE_STEPS = 20  # then the oracle drives for 2 s
 
-    def __init__(self, agent, env, pinned: bool = False):
+    def __init__(self, agent, env, pinned: bool = False, blocked: str | None = None):
+        if blocked not in (None, "map", "mask"):
+            raise ValueError(f"blocked must be None, 'map' or 'mask', got {blocked!r}")
         self.agent_act, self.agent, self.oracle, self.pinned = act_function(agent), agent, PlannedOracle(env), pinned
-        self.handed_over = 0
+        self.blocked, self.watch, self.handed_over = blocked, BlockedWalkWatch(), 0
 
     def reset(self, seed: int | None = None) -> None:
         self.agent.reset(seed=seed)
+        self.watch.reset()
         self.seed, self.handed_over = seed, 0
         self.last_xy, self.last_forward, self.still, self.driving_left = None, 0.0, 0, 0
 
@@ -106,14 +117,14 @@ class HandOver:
 
     def act(self, observation, info):
         learned, planned = self.agent_act(observation, info), self.oracle.act(observation, info)
-        if self.pinned and self._pinned_now():
+        box = target_box(observation["mask"])
+        blocked = (self.blocked == "map" and self.oracle.chasing
+                   or self.blocked == "mask" and self.watch.update(observation["mask"], box))
+        if self.pinned and self._pinned_now() or box is None or blocked:
             self.handed_over += 1
             return planned
-        if target_box(observation["mask"]) is not None:
-            self.last_forward = float(learned[0])
-            return learned
-        self.handed_over += 1
-        return planned
+        self.last_forward = float(learned[0])
+        return learned
 
     def _pinned_now(self) -> bool:
         """Whether the oracle drives this step for a pinned tracker (counting the agent's blocked forward steps)."""
@@ -133,12 +144,13 @@ class HandOver:
 
 def replay(agent, job, hand_over: str | None = None) -> dict:
     """One episode: its end reason, the cause of a loss, and rho - rho* on every visible step; with ``hand_over``
-    (``"hidden"`` or ``"hidden+pinned"``) the planned oracle drives as ``HandOver`` says."""
+    (one of ``HAND_OVERS``) the planned oracle drives as ``HandOver`` says."""
     episode = EpisodeReplay(agent, job)
     if hand_over is not None:
         if hand_over not in HAND_OVERS:
             raise ValueError(f"hand_over must be one of {HAND_OVERS} or None, got {hand_over!r}")
-        episode.agent = HandOver(agent, episode.env, pinned=hand_over == "hidden+pinned")
+        episode.agent = HandOver(agent, episode.env, pinned=hand_over == "hidden+pinned",
+                                 blocked=BLOCKED_BY.get(hand_over))
     rows, positions = [], []
     for _obs, info, _action in episode:
         tracker = episode.env.unwrapped.world.tracker  # made by the reset
@@ -174,15 +186,18 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
     ap.add_argument("--hand-over", choices=HAND_OVERS, default=None,
                     help="the planned oracle drives whenever the mask shows no target (hidden), and for 2 s once "
-                         "the tracker is pinned (hidden+pinned)")
+                         "the tracker is pinned (hidden+pinned), or whenever the straight walk is blocked on the map "
+                         "(blocked) or in the mask (blocked-in-mask)")
     args = ap.parse_args()
     agent = build(resolve(args.agent))
     by_scene = collections.defaultdict(list)
     for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
         by_scene[job.condition.key].append(replay(agent, job, args.hand_over))
     over = {None: "", "hidden": ", the planned oracle driving whenever the mask shows no target",
-            "hidden+pinned": ", the planned oracle driving whenever the mask shows no target or the tracker is pinned"
-            }[args.hand_over]
+            "hidden+pinned": ", the planned oracle driving whenever the mask shows no target or the tracker is pinned",
+            "blocked": ", the planned oracle driving whenever the mask shows no target or it would chase",
+            "blocked-in-mask": ", the planned oracle driving whenever the mask shows no target or something on the "
+                               "straight walk"}[args.hand_over]
     print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}{over}")
     counted = ("hidden_still", "beyond_still", "faces_hidden", "turned_past")
     print(f"| cell | SR | {' | '.join(CAUSES)} | hidden, held still | beyond, held still | hidden, facing it, "

@@ -1,6 +1,7 @@
 """scripts/loss_causes.py: the loss classification, and that its replay is the runner's episode."""
 
 import importlib.util
+import math
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 from uc_evt_bench.runner.episode import make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import make_jobs
+from uc_evt_bench.world import categories
 
 _spec = importlib.util.spec_from_file_location("loss_causes", Path(__file__).parents[1] / "scripts" / "loss_causes.py")
 loss_causes = importlib.util.module_from_spec(_spec)
@@ -134,4 +136,44 @@ def test_a_tracker_pinned_for_half_a_second_under_forward_commands_is_driven_by_
     assert step(1.0)  # the 5th unmoved push in a row
     assert [step(0.0) for _ in range(19)] == [True] * 19  # the oracle drives 20 steps, whatever the agent asks
     assert not step(0.0)
+    env.close()
+
+
+def _hand_over_at_start(blocked, seed=1_000_005):
+    """A HandOver over a still agent, attached to a FlexibleRoom episode just reset."""
+    job = make_jobs("main", "FlexibleRoom", 1, seed=seed)[0]
+    env = make_env(job)
+    over = loss_causes.HandOver(_StandStill(), env, blocked=blocked)
+    over.reset(seed=job.seed)
+    obs, info = env.reset(seed=job.seed)
+    over.attach(env)
+    return env, over, obs, info
+
+
+def test_with_blocked_on_the_map_the_oracle_drives_exactly_while_it_chases_a_target_in_the_mask():
+    env, over, obs, info = _hand_over_at_start("map")
+    world = env.unwrapped.world
+    tracker, walker, grid, free = world.tracker, world.target.walker, world.scene.grid, over.oracle.planner.free
+    here = grid.cell(tracker.x, tracker.y)
+    # A free cell 2-5 m away that the tracker cannot walk straight to (the room's furniture stands between).
+    behind = next(c for c in map(tuple, np.argwhere(free)) if 2.0 < math.dist(grid.centre(*c), (tracker.x, tracker.y))
+                  < 5.0 and not over.oracle.planner.line_is_walkable(here, c))
+    seen = {**info, "target_visible": True}
+    assert over.oracle.planner.line_is_walkable(here, grid.cell(walker.x, walker.y))  # the episode's start
+    assert np.array_equal(over.act(obs, seen), [0.0, 0.0]) and over.handed_over == 0
+    walker.x, walker.y = grid.centre(*behind)  # the oracle reads where the target stands
+    planned = over.act(obs, seen)
+    assert over.oracle.chasing and over.handed_over == 1 and not np.array_equal(planned, [0.0, 0.0])
+    env.close()
+
+
+def test_with_blocked_in_the_mask_the_oracle_drives_from_the_second_view_with_structure_on_the_walk():
+    env, over, obs, info = _hand_over_at_start("mask")
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[16:48, 30:34] = 255  # a target 2 m ahead: its feet at row 48 (0.75 of the height)
+    walled = mask.copy()
+    walled[56:, 20:44] = categories.PALETTE[categories.WALL]  # a wall on the ground 1.0-1.3 m ahead
+    actions = [over.act({**obs, "mask": m}, info) for m in (mask, walled, walled, walled)]
+    assert over.handed_over == 2  # the views before the second walled one are the agent's
+    assert all(np.array_equal(a, [0.0, 0.0]) for a in actions[:2])
     env.close()

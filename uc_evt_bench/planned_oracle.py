@@ -64,6 +64,7 @@ class PlannedOracle:
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
         self.path, self.replan, self.trail = [], 0, deque(maxlen=self.TRAIL_STEPS)
         self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
+        self.chasing = False  # whether the last action was the chase's (backing out, footsteps or a planned path)
 
     def act(self, observation, info) -> np.ndarray:
         if self.FOLLOW_WITHIN_CM is not None:
@@ -80,6 +81,7 @@ class PlannedOracle:
             self.backing = self.BACKUP_STEPS if self.strict else 0
             self.stalled, self.strict, self.path = 0, self.STRICT_STEPS, []
         self.strict = max(0, self.strict - 1)
+        self.chasing = True
         if self.backing:
             self.backing -= 1
             self.last_xy = None
@@ -89,7 +91,7 @@ class PlannedOracle:
         in_line = self._people_in_the_way(start, [goal])
         planner = self._planner_now(in_line)
         if info["target_visible"] and planner.line_is_walkable(grid.cell(t.x, t.y), grid.cell(g.x, g.y)):
-            self.last_xy = None  # the stall watch covers path steps only
+            self.last_xy, self.chasing = None, False  # the stall watch covers path steps only
             if abs(info["theta"]) > self.VIEW_KEEP_DEG:
                 action[1] = np.sign(info["theta"])
             return action
@@ -240,5 +242,6 @@ class PIDUnlessHidden(PlannedOracle):
                 grid.cell(*start), grid.cell(*goal)):
             self.trail.append(goal)  # the footsteps a later chase walks
             self.path, self.last_xy = [], None  # a later chase plans afresh and starts its stall watch anew
+            self.chasing = False
             return self.pid.act(observation, info)
         return super().act(observation, info)

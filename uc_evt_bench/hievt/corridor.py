@@ -1,0 +1,72 @@
+"""Does the mask show something on the straight walk to the target? Read from one view (not in the paper).
+
+The planned oracle keeps 179 of 180 held-out unseen episodes where the same reflexes over AGAP keep 91: it leaves
+the straight line to a target it still sees once something blocks that line (docs/agap.md, session 28). The
+first thing a tracker that sees only the mask needs for that is to notice the block:
+
+- ``straight_walk_blocked``: the ground between the tracker and the target's feet, as the camera sees it (the
+  rows from the box's bottom edge, the feet, down to the image's bottom, 1.02 m ahead; in each row the columns of
+  a corridor as wide as the base along the line to the feet). Any obstacle, wall or vehicle pixel in it stands
+  on the straight walk. On an agent's own unseen-scene episodes it flags 72 % of the seen-target steps whose
+  straight walk the map blocks, and 9 % of those it leaves free (docs/agap.md, session 29); what it misses is
+  nearer than the image's bottom row, or a terrain step the mask draws as floor.
+- ``BlockedWalkWatch``: that test over the views, with the footsteps chase's (session 29) hysteresis: blocked
+  from the second blocked view in a row, clear again from the third clear one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uc_evt_bench.geometry import CAMERA_HEIGHT_M, CAMERA_HFOV_DEG
+from uc_evt_bench.hievt.blocked import IS_STRUCTURE
+
+_FOCAL = 0.5 / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)  # normalised focal length
+CORRIDOR_HALF_WIDTH_M = 0.30  # the base's radius
+
+
+def straight_walk_blocked(mask: np.ndarray, box) -> bool:
+    """Whether structure stands on the ground between the tracker and the feet of the target seen in ``box``
+    (normalised (cx, cy, w, h)); False when the feet are not below the horizon or the corridor has no pixel."""
+    size = mask.shape[0]
+    cx, cy, _w, h = box
+    feet_row = cy + h / 2  # normalised, grows downward; the horizon is at 0.5 (the camera looks level)
+    if feet_row <= 0.5:
+        return False
+    feet_depth = _FOCAL * CAMERA_HEIGHT_M / (feet_row - 0.5)  # [m] along the optical axis
+    feet_right = feet_depth * (cx - 0.5) / _FOCAL  # [m], positive to the right
+    rows = np.arange(min(size - 1, int(feet_row * size)) + 1, size)  # below the feet (their own row is theirs)
+    depth = _FOCAL * CAMERA_HEIGHT_M / ((rows + 0.5) / size - 0.5)
+    keep = depth <= feet_depth
+    rows, depth = rows[keep], depth[keep]
+    right = feet_right * depth / feet_depth  # the line to the feet, at each row's depth
+    first = np.maximum(0, ((0.5 + _FOCAL * (right - CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
+    last = np.minimum(size, np.ceil((0.5 + _FOCAL * (right + CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
+    structure = IS_STRUCTURE[mask[..., 1]]
+    return any(structure[r, a:b].any() for r, a, b in zip(rows, first, last) if b > a)
+
+
+class BlockedWalkWatch:
+    """``reset()`` per episode, then ``update(mask, box)`` on every view with the target in it: whether the
+    straight walk counts as blocked now. A view without the target (``box`` None) leaves the answer as it was."""
+
+    CONFIRM, CLEAR = 2, 3  # blocked views in a row that make it blocked, clear ones that make it clear again
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self.blocked, self.blocked_views, self.clear_views = False, 0, 0
+
+    def update(self, mask: np.ndarray, box) -> bool:
+        if box is not None:
+            seen_blocked = straight_walk_blocked(mask, box)
+            self.blocked_views = self.blocked_views + 1 if seen_blocked else 0
+            self.clear_views = 0 if seen_blocked else self.clear_views + 1
+            if self.blocked_views >= self.CONFIRM:
+                self.blocked = True
+            if self.clear_views >= self.CLEAR:
+                self.blocked = False
+        return self.blocked
