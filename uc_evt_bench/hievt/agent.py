@@ -77,7 +77,7 @@ class HIEVTAgent:
         goal = self._goal if self._goal is not None else neutral_box()
         # Training drew goal boxes clipped to the image (uc_evt_bench.data.records), so the policy sees the same.
         action = self.policy.act(mask, clip_bbox(goal))  # every step, so the LSTM's state stays in step
-        return action if self.reflexes is None else self.reflexes.act(mask, action)
+        return action if self.reflexes is None else self.reflexes.act(mask, action, goal_box=goal)
 
     def _adopt(self, aligned) -> None:
         if aligned is not None and aligned.accepted and aligned.bbox is not None:
@@ -114,6 +114,16 @@ class HIEVTProgressSearchAgent(HIEVTNoActionScaleAgent):
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True))
+        super().__init__(**kwargs)
+
+
+class HIEVTMapSearchAgent(HIEVTNoActionScaleAgent):
+    """``hievt-search-map``: ``hievt-search-progress`` that, once the mask shows something on the straight walk to
+    the target, goes round it as the planned oracle would over a map made from the masks
+    (``uc_evt_bench.hievt.mapchase``; measured in docs/agap.md, session 30)."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("reflexes", SearchReflexes(progress_test=True, map_chase=True))
         super().__init__(**kwargs)
 
 

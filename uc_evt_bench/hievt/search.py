@@ -332,7 +332,8 @@ class SearchReflexes:
     """``reset()`` per episode, then ``act(mask, policy_action)`` each step: the action the tracker takes."""
 
     def __init__(self, exit_search: ExitSearch | None = None, hidden_seek: HiddenTargetSeek | None = None,
-                 range_guard: bool = True, wall_slide: WallSlide | bool = True, progress_test: bool = False):
+                 range_guard: bool = True, wall_slide: WallSlide | bool = True, progress_test: bool = False,
+                 map_chase: bool = False):
         shared = BlockedMoveTest()  # the seek and the slide ask it the same question each step
         self.exit_search = exit_search or ExitSearch()
         self.hidden_seek = hidden_seek or HiddenTargetSeek(shared)
@@ -340,15 +341,28 @@ class SearchReflexes:
         # True: the default slide (with the progress test if asked); False: none
         self.wall_slide = (WallSlide(blocked_test=shared, progress_test=ProgressTest() if progress_test else None)
                            if wall_slide is True else wall_slide or None)
+        if map_chase:  # hievt-search-map; imported here, as it pulls in the planner
+            from uc_evt_bench.hievt.mapchase import MapChase
+
+            self.map_chase = MapChase()
+        else:
+            self.map_chase = None
 
     def reset(self) -> None:
         self.exit_search.reset()
         self.hidden_seek.reset()
         if self.wall_slide is not None:
             self.wall_slide.reset()
+        if self.map_chase is not None:
+            self.map_chase.reset()
 
-    def act(self, mask: np.ndarray, policy_action: np.ndarray) -> np.ndarray:
-        box = target_box(mask)  # once a step, for all four (~85 µs each time)
+    def act(self, mask: np.ndarray, policy_action: np.ndarray, goal_box=None) -> np.ndarray:
+        """``goal_box``: the instruction's goal box, which the map chase's oracle follows (None: not known)."""
+        box = target_box(mask)  # once a step, for all of them (~85 µs each time)
+        chase = None
+        if self.map_chase is not None:
+            goal = bbox_to_polar(goal_box) if goal_box is not None else (sum(RHO_RANGE_CM) / 2, 0.0)  # mid-range
+            chase = self.map_chase.action_for(mask, box, *goal)
         action = keep_in_range(policy_action, box) if self.range_guard else policy_action
         # Both run every step: each keeps its own record of where the target was.
         turn_to_exit = self.exit_search.action_for(box)
@@ -357,10 +371,13 @@ class SearchReflexes:
         if self.wall_slide is not None:
             slide = self.wall_slide.action_for(mask, box, self._target_side(box))
             reflex = slide if slide is not None else reflex
+        reflex = chase if chase is not None else reflex  # going round the block comes first
         action = action if reflex is None else reflex
         self.hidden_seek.moved(mask, action)
         if self.wall_slide is not None:
             self.wall_slide.moved(mask, action)
+        if self.map_chase is not None:
+            self.map_chase.moved(action)
         return action
 
     def _target_side(self, box) -> float:

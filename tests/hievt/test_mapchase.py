@@ -1,0 +1,63 @@
+"""The map chase on hand-drawn masks: it leaves a clear walk to the policy, goes round a block the mask shows,
+and carries a hidden target on; and the agent over it runs a real episode."""
+
+import numpy as np
+import pytest
+
+from uc_evt_bench.hievt.mapchase import MapChase
+from uc_evt_bench.world import categories
+from uc_evt_bench.world.camera import target_box
+
+
+def _target_view(height_px: int) -> np.ndarray:
+    """An empty floor with a target straight ahead, its box ``height_px`` tall: the reference person (1.75 m) at
+    0.5 · 1.75 · 64 / height = 56 / height metres."""
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[44 - height_px:44, 30:34] = 255
+    return mask
+
+
+def test_a_clear_walk_is_left_to_the_policy():
+    chase, view = MapChase(), _target_view(28)  # 2.0 m ahead
+    assert [chase.action_for(view, target_box(view), 300.0, 0.0) for _ in range(3)] == [None] * 3
+    assert list(chase.oracle.trail) == [pytest.approx((17.0, 15.0))] * 3  # the tracker stands at (15, 15)
+
+
+def test_a_low_wall_on_the_straight_walk_is_gone_round_from_the_second_view():
+    # A target 56 / 19 = 2.95 m ahead (feet at row 44) behind a low wall across columns 20-44, its foot in row 56
+    # (1.31 m ahead, 0.47 m left to 0.51 m right): on the corridor to the feet, and on the map, two counts of +4.
+    chase, view = MapChase(), _target_view(19)
+    view[50:57, 20:45] = categories.PALETTE[categories.WALL]
+    box = target_box(view)
+    assert chase.action_for(view, box, 300.0, 0.0) is None  # one blocked view: not yet
+    action = chase.action_for(view, box, 300.0, 0.0)
+    assert chase.map.score[163, 150] == 8 and chase.oracle.chasing
+    first = chase.oracle.path[0]
+    assert abs(first[1] - 15.0) > 0.5  # the way leads round an end of the wall, not through it
+    assert action is not None and abs(action[1]) > 0.5  # turning towards it
+
+
+def test_a_hidden_target_is_carried_on_at_its_last_velocity_for_3_s():
+    chase = MapChase()
+    for height in range(28, 18, -1):  # walking straight away: 56 / 28 = 2.0 m ... 56 / 19 = 2.947 m ahead
+        view = _target_view(height)
+        chase.action_for(view, target_box(view), 300.0, 0.0)
+    last, velocity = 15 + 56 / 19, (56 / 19 - 2.0) / 9  # 0.1053 m a step over the 9 steps seen
+    assert chase.target_xy == pytest.approx((last, 15.0))
+    empty = np.zeros((64, 64, 3), np.uint8)
+    for _ in range(30):
+        chase.action_for(empty, None, 300.0, 0.0)
+    assert chase.target_xy == pytest.approx((last + 30 * velocity, 15.0))  # 3 s on: 21.105
+    chase.action_for(empty, None, 300.0, 0.0)
+    assert chase.target_xy == pytest.approx((last + 30 * velocity, 15.0))  # and no farther
+
+
+def test_the_map_search_agent_plays_a_real_episode_the_same_way_twice():
+    from uc_evt_bench.runner.episode import make_env, run_episode
+    from uc_evt_bench.runner.loading import build, resolve
+    from uc_evt_bench.runner.protocols import make_jobs
+
+    job = make_jobs("main", "ParkingLot", 1, seed=1_000_007, env_kwargs=(("max_steps", 80),))[0]
+    first, second = (run_episode(build(resolve("hievt-search-map")), "hievt-search-map", make_env(job), job)
+                     for _ in range(2))
+    assert first["length"] == second["length"] and first["return"] == second["return"]

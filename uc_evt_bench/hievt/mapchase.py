@@ -1,0 +1,155 @@
+"""The planned oracle's way round a block, run on what the masks tell (``hievt-search-map``; not in the paper).
+
+Handed the steps from the moment the mask shows something on the straight walk to the target, and only while it
+would go round (not its PID), the privileged planned oracle lifts ``hievt-search-progress`` from 90 to 154 of 180
+held-out unseen episodes (docs/agap.md, session 30). ``MapChase`` runs the same ``PlannedOracle`` on a belief world
+instead of the real one:
+
+- obstacles and the tracker's pose from ``uc_evt_bench.hievt.maskmap.MaskMap``;
+- the target where its last uncut box puts it (distance from the box's height, which may grow by at most 0.35 m a
+  step: a box cut by an occluder reads far), carried on at its last second's velocity (at most 2 m/s) for 3 s once
+  hidden;
+- no other people, no cars but those of the current view (in the map).
+
+It drives while the corridor watch (``uc_evt_bench.hievt.corridor.BlockedWalkWatch``) says the straight walk is
+blocked and the oracle goes round (its footsteps or a path over the map, re-planned every 0.3 s, its stall
+backing); where the map shows the straight walk free, AGAP and the other reflexes keep the target.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from types import SimpleNamespace
+
+import numpy as np
+
+from uc_evt_bench.geometry import bbox_to_polar
+from uc_evt_bench.hievt.corridor import BlockedWalkWatch
+from uc_evt_bench.hievt.maskmap import MaskMap
+from uc_evt_bench.planned_oracle import PlannedOracle
+from uc_evt_bench.world.navigation import PathPlanner
+from uc_evt_bench.world.tracker import TRACKER_RADIUS_M
+
+
+class BeliefPlannedOracle(PlannedOracle):
+    """``PlannedOracle`` whose ``world`` and ``planner`` its owner sets (nothing is read from an env)."""
+
+    def __init__(self):
+        super().__init__(env=None)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.pid.reset()
+        self.path, self.replan, self.trail = [], 0, deque(maxlen=self.TRAIL_STEPS)
+        self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
+        self.chasing = False
+
+
+class MapChase:
+    """``reset()`` per episode; each step ``action_for(mask, box, goal_rho_cm, goal_theta_deg)`` (None: leave it to
+    the policy and the other reflexes), then ``moved(action)`` with the action taken."""
+
+    EDGE = 0.02  # a box this near the image's side or top is cut: its centre and height say little
+    MAX_RECEDE_M = 0.35
+    VELOCITY_STEPS = 20  # the target's velocity from its positions over the last 2 s seen (at least 0.5 s of them)
+    CARRY_STEPS = 30  # a hidden target is carried on for 3 s
+    MAX_STEP_M = 0.2  # 2 m/s
+
+    def __init__(self):
+        self.map, self.watch, self.oracle = MaskMap(), BlockedWalkWatch(), BeliefPlannedOracle()
+        self.map.on_shift.append(self._shifted)
+        self.reset()
+
+    def reset(self) -> None:
+        self.map.reset()
+        self.watch.reset()
+        self.oracle.reset()
+        self.target_xy, self.last_rho_m, self.planner_age = None, None, math.inf
+        self.seen, self.step, self.hidden_steps = deque(maxlen=self.VELOCITY_STEPS), 0, 0
+        self.tracker, self.walker = SimpleNamespace(x=0.0, y=0.0, yaw=0.0), SimpleNamespace(x=0.0, y=0.0)
+        self.oracle.world = SimpleNamespace(tracker=self.tracker, target=SimpleNamespace(walker=self.walker),
+                                            scene=SimpleNamespace(grid=None, traffic=None), people=[None])
+
+    def action_for(self, mask: np.ndarray, box, goal_rho_cm: float, goal_theta_deg: float) -> np.ndarray | None:
+        self.map.observe(mask)
+        self.step += 1
+        if box is not None:
+            self._record(box)
+            self.hidden_steps = 0
+        else:
+            self._carry_on()
+        blocked = self.watch.update(mask, box)
+        if self.target_xy is None:
+            return None
+        oracle = self.oracle
+        self.tracker.x, self.tracker.y, self.tracker.yaw = self.map.x, self.map.y, self.map.yaw
+        self.walker.x, self.walker.y = self.target_xy
+        if not blocked:
+            oracle.trail.append(self.target_xy)  # the footsteps a later chase walks
+            oracle.path, oracle.last_xy, self.planner_age = [], None, math.inf  # a later chase starts afresh
+            oracle.pid.reset()
+            return None
+        if self.planner_age >= oracle.REPLAN_STEPS:
+            oracle.world.scene.grid = self.map.grid()
+            oracle.planner = PathPlanner(oracle.world.scene.grid, TRACKER_RADIUS_M)
+            self.planner_age = 0
+        self.planner_age += 1
+        forward, right = self.map.to_tracker(*self.target_xy)
+        rho, theta = math.hypot(forward, right) * 100, math.degrees(math.atan2(right, forward))
+        if box is not None and not self._cut(box):
+            rho, theta = bbox_to_polar(box)
+        action = oracle.act({"mask": mask}, {"rho": rho, "theta": theta, "target_visible": box is not None,
+                                             "goal_rho": goal_rho_cm, "goal_theta": goal_theta_deg})
+        return action if oracle.chasing else None
+
+    def moved(self, action: np.ndarray) -> None:
+        self.map.moved(action)
+
+    def _cut(self, box) -> bool:
+        cx, cy, w, h = box
+        return cx - w / 2 < self.EDGE or cx + w / 2 > 1 - self.EDGE or cy - h / 2 < self.EDGE
+
+    def _record(self, box) -> None:
+        if self._cut(box):
+            return
+        rho_cm, theta_deg = bbox_to_polar(box)
+        rho_m = rho_cm / 100
+        if self.last_rho_m is not None:
+            rho_m = min(rho_m, self.last_rho_m + self.MAX_RECEDE_M)
+        self.last_rho_m = rho_m
+        t = math.radians(theta_deg)
+        self.target_xy = self._clamped(self.map.to_map(rho_m * math.cos(t), rho_m * math.sin(t)))
+        self.seen.append((self.step, self.target_xy))
+
+    def _carry_on(self) -> None:
+        """A hidden target walks on, at the velocity of its last positions seen."""
+        self.hidden_steps += 1
+        if self.target_xy is None or self.hidden_steps > self.CARRY_STEPS or len(self.seen) < 2:
+            return
+        (k0, a), (k1, b) = self.seen[0], self.seen[-1]
+        if k1 - k0 < 5 or self.step - k1 > self.CARRY_STEPS + 1:
+            return
+        vx, vy = (b[0] - a[0]) / (k1 - k0), (b[1] - a[1]) / (k1 - k0)
+        speed = math.hypot(vx, vy)
+        if speed > self.MAX_STEP_M:
+            vx, vy = vx * self.MAX_STEP_M / speed, vy * self.MAX_STEP_M / speed
+        self.target_xy = self._clamped((self.target_xy[0] + vx, self.target_xy[1] + vy))
+
+    def _clamped(self, xy) -> tuple[float, float]:
+        """``xy`` moved into the map (a far target seen near its edge would fall off it)."""
+        edge = self.map.CELLS * self.map.RES - 0.05
+        return tuple(min(max(v, 0.05), edge) for v in xy)
+
+    def _shifted(self, dx: float, dy: float) -> None:
+        """The map moved by (dx, dy): so does everything kept in its frame; what falls off it is dropped."""
+        if self.target_xy is not None:
+            self.target_xy = self._clamped((self.target_xy[0] - dx, self.target_xy[1] - dy))
+        self.seen = deque([(k, (x - dx, y - dy)) for k, (x, y) in self.seen], maxlen=self.VELOCITY_STEPS)
+        oracle = self.oracle
+        oracle.path = self._on_map((x - dx, y - dy) for x, y in oracle.path)
+        oracle.trail = deque(self._on_map((x - dx, y - dy) for x, y in oracle.trail), maxlen=oracle.TRAIL_STEPS)
+        if oracle.last_xy is not None:
+            oracle.last_xy = (oracle.last_xy[0] - dx, oracle.last_xy[1] - dy)
+
+    def _on_map(self, points) -> list[tuple[float, float]]:
+        return [p for p in points if self._clamped(p) == p]
