@@ -62,6 +62,10 @@ class PlannedOracle:
         self.world = self.env.unwrapped.world
         self.pid.reset()
         self.planner = PathPlanner(self.world.scene.grid, TRACKER_RADIUS_M)
+        self._forget_the_chase()
+
+    def _forget_the_chase(self) -> None:
+        """A new episode's chase state: no path, no footprints, no stall."""
         self.path, self.replan, self.trail = [], 0, deque(maxlen=self.TRAIL_STEPS)
         self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
         self.chasing = False  # whether the last action was the chase's (backing out, footsteps or a planned path)

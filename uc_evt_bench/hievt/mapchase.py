@@ -40,9 +40,7 @@ class BeliefPlannedOracle(PlannedOracle):
 
     def reset(self, seed: int | None = None) -> None:
         self.pid.reset()
-        self.path, self.replan, self.trail = [], 0, deque(maxlen=self.TRAIL_STEPS)
-        self.last_xy, self.last_linear, self.stalled, self.strict, self.backing = None, 0.0, 0, 0, 0
-        self.chasing = False
+        self._forget_the_chase()
 
 
 class MapChase:

@@ -170,14 +170,14 @@ class MaskMap:
         i, j, k = int(x / self.RES), int(y / self.RES), int(math.ceil(self.BLOCK_RADIUS_M / self.RES))
         if not (k <= i < self.CELLS - k and k <= j < self.CELLS - k):
             return True
-        near = self.blocked_window(i, j, k)
+        near = self._blocked_window(i, j, k)
         if not near.any():
             return True
         di, dj = np.nonzero(near)
         dx, dy = (di + i - k + 0.5) * self.RES - x, (dj + j - k + 0.5) * self.RES - y
         return not np.any(dx * dx + dy * dy < self.BLOCK_RADIUS_M ** 2)
 
-    def blocked_window(self, i: int, j: int, k: int) -> np.ndarray:
+    def _blocked_window(self, i: int, j: int, k: int) -> np.ndarray:
         return (self.score[i - k:i + k + 1, j - k:j + k + 1] > 0) | self.cars[i - k:i + k + 1, j - k:j + k + 1]
 
     def _recentre(self) -> None:
