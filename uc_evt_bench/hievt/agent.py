@@ -121,7 +121,7 @@ class HIEVTMapSearchAgent(HIEVTNoActionScaleAgent):
     """``hievt-search-map``: ``hievt-search-progress`` that, once the mask shows something on the straight walk to
     the target, goes round it as the planned oracle would over a map made from the masks
     (``uc_evt_bench.hievt.mapchase``; docs/agap.md, session 30). On held-out seeds it keeps more unseen-scene
-    episodes (209 against 186 of 360) and fewer in FlexibleRoom (12 against 19 of 20)."""
+    episodes (209 against 186 of 360) and fewer in FlexibleRoom (12 against 19 of 20; 2.0 m/s 9 against 17)."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True, map_chase=True))
