@@ -25,7 +25,7 @@ CAMERA_HFOV_DEG = 90.0
 PERSON_HEIGHT_M = 1.75
 PERSON_WIDTH_M = 0.53
 
-_FOCAL = 0.5 / math.tan(math.radians(CAMERA_HFOV_DEG) / 2.0)  # normalised focal length
+FOCAL = 0.5 / math.tan(math.radians(CAMERA_HFOV_DEG) / 2.0)  # normalised focal length
 
 Box = tuple[float, float, float, float]
 
@@ -42,10 +42,10 @@ def polar_to_bbox(rho_cm: float, theta_deg: float) -> Box:
     if abs(theta) >= math.pi / 2:
         raise ValueError(f"theta_deg must be in (-90, 90) to be in front of the camera, got {theta_deg!r}")
     depth_m = rho_cm / 100.0 * math.cos(theta)  # distance along the optical axis
-    cx = 0.5 + _FOCAL * math.tan(theta)
-    top = 0.5 - _FOCAL * (PERSON_HEIGHT_M - CAMERA_HEIGHT_M) / depth_m
-    bottom = 0.5 + _FOCAL * CAMERA_HEIGHT_M / depth_m
-    w = _FOCAL * PERSON_WIDTH_M / depth_m
+    cx = 0.5 + FOCAL * math.tan(theta)
+    top = 0.5 - FOCAL * (PERSON_HEIGHT_M - CAMERA_HEIGHT_M) / depth_m
+    bottom = 0.5 + FOCAL * CAMERA_HEIGHT_M / depth_m
+    w = FOCAL * PERSON_WIDTH_M / depth_m
     return (cx, (top + bottom) / 2.0, w, bottom - top)
 
 
@@ -58,8 +58,8 @@ def bbox_to_polar(bbox: Box) -> tuple[float, float]:
     cx, _cy, _w, h = _check_box(bbox)
     if not h > 0:
         raise ValueError(f"bbox height must be > 0, got {h!r}")
-    depth_m = _FOCAL * PERSON_HEIGHT_M / h
-    theta = math.atan((cx - 0.5) / _FOCAL)
+    depth_m = FOCAL * PERSON_HEIGHT_M / h
+    theta = math.atan((cx - 0.5) / FOCAL)
     return (depth_m / math.cos(theta) * 100.0, math.degrees(theta))
 
 

@@ -16,14 +16,11 @@ first thing a tracker that sees only the mask needs for that is to notice the bl
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from uc_evt_bench.geometry import CAMERA_HEIGHT_M, CAMERA_HFOV_DEG
+from uc_evt_bench.geometry import CAMERA_HEIGHT_M, FOCAL
 from uc_evt_bench.hievt.blocked import IS_STRUCTURE
 
-_FOCAL = 0.5 / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)  # normalised focal length
 CORRIDOR_HALF_WIDTH_M = 0.30  # the base's radius
 
 
@@ -35,15 +32,15 @@ def straight_walk_blocked(mask: np.ndarray, box) -> bool:
     feet_row = cy + h / 2  # normalised, grows downward; the horizon is at 0.5 (the camera looks level)
     if feet_row <= 0.5:
         return False
-    feet_depth = _FOCAL * CAMERA_HEIGHT_M / (feet_row - 0.5)  # [m] along the optical axis
-    feet_right = feet_depth * (cx - 0.5) / _FOCAL  # [m], positive to the right
+    feet_depth = FOCAL * CAMERA_HEIGHT_M / (feet_row - 0.5)  # [m] along the optical axis
+    feet_right = feet_depth * (cx - 0.5) / FOCAL  # [m], positive to the right
     rows = np.arange(min(size - 1, int(feet_row * size)) + 1, size)  # below the feet (their own row is theirs)
-    depth = _FOCAL * CAMERA_HEIGHT_M / ((rows + 0.5) / size - 0.5)
+    depth = FOCAL * CAMERA_HEIGHT_M / ((rows + 0.5) / size - 0.5)
     keep = depth <= feet_depth
     rows, depth = rows[keep], depth[keep]
     right = feet_right * depth / feet_depth  # the line to the feet, at each row's depth
-    first = np.maximum(0, ((0.5 + _FOCAL * (right - CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
-    last = np.minimum(size, np.ceil((0.5 + _FOCAL * (right + CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
+    first = np.maximum(0, ((0.5 + FOCAL * (right - CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
+    last = np.minimum(size, np.ceil((0.5 + FOCAL * (right + CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
     structure = IS_STRUCTURE[mask[..., 1]]
     return any(structure[r, a:b].any() for r, a, b in zip(rows, first, last) if b > a)
 

@@ -28,19 +28,16 @@ from collections.abc import Callable
 import numpy as np
 
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
-from uc_evt_bench.geometry import CAMERA_HEIGHT_M, CAMERA_HFOV_DEG
+from uc_evt_bench.geometry import CAMERA_HEIGHT_M, FOCAL
 from uc_evt_bench.hievt.blocked import MOVERS
 from uc_evt_bench.world import categories
 from uc_evt_bench.world.navigation import OccupancyGrid
-from uc_evt_bench.world.tracker import TRACKER_RADIUS_M
+from uc_evt_bench.world.tracker import SLIDE_DIRECTIONS, TRACKER_RADIUS_M
 
-_FOCAL = 0.5 / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)  # normalised focal length
 _GREEN = categories.PALETTE[:, 1]  # the category codes (blocked.py checks they are unique)
 IS_STILL = np.isin(np.arange(256), _GREEN[[categories.OBSTACLE, categories.WALL]])  # mapped
 IS_VEHICLE = np.isin(np.arange(256), _GREEN[[categories.VEHICLE]])
 IS_HIDING = np.isin(np.arange(256), [*MOVERS, _GREEN[categories.VEHICLE]])  # hide what is behind, not mapped
-# The env's slide directions (uc_evt_bench.world.tracker), nearest the command first.
-_SLIDES = [0.0] + [sign * math.radians(a) for a in (15, 30, 45, 60, 75) for sign in (1, -1)]
 
 
 class MaskMap:
@@ -93,8 +90,8 @@ class MaskMap:
         size = mask.shape[0]
         if self._rays is None or self._rays[0] != size:
             v = (np.arange(size) + 0.5) / size - 0.5  # below the horizon: > 0
-            depth = np.where(v > 0, _FOCAL * CAMERA_HEIGHT_M / np.maximum(v, 1e-9), np.inf)  # the floor's, [m]
-            self._rays = (size, depth, ((np.arange(size) + 0.5) / size - 0.5) / _FOCAL)  # right per metre ahead
+            depth = np.where(v > 0, FOCAL * CAMERA_HEIGHT_M / np.maximum(v, 1e-9), np.inf)  # the floor's, [m]
+            self._rays = (size, depth, ((np.arange(size) + 0.5) / size - 0.5) / FOCAL)  # right per metre ahead
         _, depth, slope = self._rays
         below = slice(size // 2, size)
         codes = mask[below, :, 1]
@@ -130,7 +127,7 @@ class MaskMap:
         self.yaw = (self.yaw - turn + math.pi) % (2 * math.pi) - math.pi
         if forward == 0.0:
             return
-        for deviation in _SLIDES:
+        for deviation in SLIDE_DIRECTIONS:  # the env's own, nearest the command first
             length = forward * math.cos(deviation)
             x = self.x + length * math.cos(self.yaw + deviation)
             y = self.y + length * math.sin(self.yaw + deviation)
@@ -139,15 +136,19 @@ class MaskMap:
                 break
         self._recentre()
 
+    def _cells(self, forward: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """The flat indices of the map cells the points (tracker frame [m]) fall in, those off the map left out."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        i = ((self.x + forward * c + right * s) / self.RES).astype(int).ravel()
+        j = ((self.y + forward * s - right * c) / self.RES).astype(int).ravel()
+        inside = (i >= 0) & (i < self.CELLS) & (j >= 0) & (j < self.CELLS)
+        return i[inside] * self.CELLS + j[inside]
+
     def _add(self, forward: np.ndarray, right: np.ndarray, count: int) -> None:
         """Add ``count`` once to each cell the points (tracker frame) fall in, within ±CAP."""
         if not len(forward):
             return
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        i = ((self.x + forward * c + right * s) / self.RES).astype(int)
-        j = ((self.y + forward * s - right * c) / self.RES).astype(int)
-        inside = (i >= 0) & (i < self.CELLS) & (j >= 0) & (j < self.CELLS)
-        cells = np.unique(i[inside] * self.CELLS + j[inside])
+        cells = np.unique(self._cells(forward, right))
         flat = self.score.reshape(-1)
         flat[cells] = np.clip(flat[cells] + count, -self.CAP, self.CAP)
 
@@ -158,12 +159,7 @@ class MaskMap:
         if not len(cols):
             return
         along = depth[row[cols]][:, None] + np.arange(0.0, self.CAR_DEPTH_M + 0.01, self.RES)[None, :]
-        right = along * slope[cols][:, None]
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        i = ((self.x + along * c + right * s) / self.RES).astype(int).ravel()
-        j = ((self.y + along * s - right * c) / self.RES).astype(int).ravel()
-        inside = (i >= 0) & (i < self.CELLS) & (j >= 0) & (j < self.CELLS)
-        self.cars[i[inside], j[inside]] = True
+        self.cars.reshape(-1)[self._cells(along, along * slope[cols][:, None])] = True
 
     def _free_at(self, x: float, y: float) -> bool:
         """No mapped obstacle (or vehicle in view) within BLOCK_RADIUS_M of (x, y)."""

@@ -12,7 +12,7 @@ from uc_evt_bench.world.navigation import OccupancyGrid
 TRACKER_RADIUS_M = 0.3  # footprint of the base
 PERSON_RADIUS_M = 0.25  # footprint of a person, for blocking
 # Directions a blocked move tries, relative to the commanded one [rad], nearest first.
-_SLIDE_DIRECTIONS = [0.0] + [sign * math.radians(a) for a in (15, 30, 45, 60, 75) for sign in (1, -1)]
+SLIDE_DIRECTIONS = [0.0] + [sign * math.radians(a) for a in (15, 30, 45, 60, 75) for sign in (1, -1)]
 
 
 @dataclass
@@ -35,7 +35,7 @@ class Tracker:
         step = linear_mps * dt
         if step == 0.0:
             return False
-        for deviation in _SLIDE_DIRECTIONS:
+        for deviation in SLIDE_DIRECTIONS:
             length = step * math.cos(deviation)
             heading = self.yaw + deviation
             mx, my = length * math.cos(heading), length * math.sin(heading)
