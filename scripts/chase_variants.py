@@ -1,0 +1,174 @@
+"""Session 31's variants of ``hievt-search-map``'s chase, tried against its FlexibleRoom cost and not shipped
+(docs/agap.md, "FlexibleRoom's cost of the map chase"). Each is an agent for the runner:
+
+    python -m uc_evt_bench.run --agent scripts/chase_variants.py:BearingKeep --scenes FlexibleRoom \\
+        --episodes 40 --seed 7600000
+
+- ``BearingKeep`` (K) / ``BearingKeep20``: while the target's box is in view, the chase's turn may not take its
+  bearing past 30° (20°) off the centre, or past where it already is.
+- ``HiddenOnly`` (H): the chase drives only while the box is absent or cut by the image's edge.
+- ``FarOnlyWhileSeen`` (D): a target seen whole nearer than 4 m is left to the policy and the other reflexes.
+- ``CloseExit`` (E): a target that left by a side with its last uncut box within 3 m is the exit search's.
+- ``Walked`` (T) / ``BearingKeepWalked``: cells within 0.5 m of where the target was seen standing are free.
+- ``Near`` (N): an obstacle or wall in the mask's bottom row blocks the cells 0.75-0.95 m ahead in those columns
+  for the current view.
+
+The rules, each written before the runs it judged: held-out only for a candidate with dev FlexibleRoom
+(``--seed 7600000``, 40) >= 36 and dev unseen (``--episodes 10 --seed 7300000``) >= 51 of 90, K (the most
+FlexibleRoom among those with dev unseen >= 51) being the first rule's fallback; ship one only with held-out
+``main`` FlexibleRoom >= 17 of 20, pooled held-out unseen >= 204 of 360 and a pooled sign test against
+``hievt-search-progress`` p < 0.05. K reached held-out and failed the first: 12 of 20.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uc_evt_bench.geometry import bbox_to_polar
+from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
+from uc_evt_bench.hievt.mapchase import MapChase
+from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap
+from uc_evt_bench.hievt.search import SearchReflexes, turn_command_deg
+
+
+class BearingKeepChase(MapChase):
+    LIMIT_DEG = 30.0
+
+    def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
+        action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
+        if action is None or box is None:
+            return action
+        theta, turn = bbox_to_polar(box)[1], turn_command_deg(action)  # both positive right
+        after, bound = theta - turn, max(self.LIMIT_DEG, abs(theta))
+        if abs(after) > bound:
+            action = np.array(action, dtype=np.float32)
+            action[1] = (theta - math.copysign(bound, after)) / turn * action[1]
+        return action
+
+
+class BearingKeep20Chase(BearingKeepChase):
+    LIMIT_DEG = 20.0
+
+
+class HiddenOnlyChase(MapChase):
+    def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
+        action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
+        return action if box is None or self._cut(box) else None
+
+
+class FarOnlyWhileSeenChase(MapChase):
+    NEAR_M = 4.0
+
+    def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
+        action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
+        if action is None or box is None or self._cut(box):
+            return action
+        return None if bbox_to_polar(box)[0] / 100 < self.NEAR_M else action
+
+
+class CloseExitChase(MapChase):
+    """The exit search turns for a hidden target exactly when it saw it leave by a side (``exited``)."""
+    CLOSE_M = 3.0
+
+    def __init__(self, exit_search):
+        self.exit_search = exit_search
+        super().__init__()
+
+    def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
+        action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
+        close = self.last_rho_m is not None and self.last_rho_m < self.CLOSE_M
+        return None if box is None and self.exit_search.exited and close else action
+
+
+class WalkedMaskMap(MaskMap):
+    WALKED_M = 0.5
+
+    def reset(self):
+        super().reset()
+        self.walked = np.zeros((self.CELLS, self.CELLS), bool)
+        n = int(math.ceil(self.WALKED_M / self.RES))
+        di, dj = np.mgrid[-n:n + 1, -n:n + 1]
+        inside = (di * self.RES) ** 2 + (dj * self.RES) ** 2 <= self.WALKED_M ** 2
+        self._disk = di[inside], dj[inside]
+
+    def stood(self, x, y):
+        i, j = int(x / self.RES) + self._disk[0], int(y / self.RES) + self._disk[1]
+        on = (i >= 0) & (i < self.CELLS) & (j >= 0) & (j < self.CELLS)
+        self.walked[i[on], j[on]] = True
+
+    def blocked(self):
+        return super().blocked() & ~self.walked
+
+    def _blocked_window(self, i, j, k):
+        return super()._blocked_window(i, j, k) & ~self.walked[i - k:i + k + 1, j - k:j + k + 1]
+
+    def _recentre(self):
+        mid = self.CELLS * self.RES / 2
+        if abs(self.x - mid) >= self.RECENTRE_M or abs(self.y - mid) >= self.RECENTRE_M:
+            di, dj = int(round((self.x - mid) / self.RES)), int(round((self.y - mid) / self.RES))
+            n, shifted = self.CELLS, np.zeros_like(self.walked)
+            shifted[max(0, -di):min(n, n - di), max(0, -dj):min(n, n - dj)] = \
+                self.walked[max(0, di):min(n, n + di), max(0, dj):min(n, n + dj)]
+            self.walked = shifted
+        super()._recentre()
+
+
+class NearMaskMap(MaskMap):
+    NEAR_M = (0.75, 0.85, 0.95)
+
+    def observe(self, mask):
+        super().observe(mask)
+        cols = np.nonzero(IS_STILL[mask[mask.shape[0] - 1, :, 1]])[0]
+        if len(cols):
+            along = np.repeat(np.array(self.NEAR_M)[None, :], len(cols), 0)
+            self.cars.reshape(-1)[self._cells(along, along * self._rays[2][cols][:, None])] = True
+
+
+class _OwnMap(MapChase):
+    MAP = MaskMap
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.map = self.MAP()
+        self.map.on_shift.append(self._shifted)
+        self.reset()
+
+
+class WalkedChase(_OwnMap):
+    MAP = WalkedMaskMap
+
+    def _record(self, box):
+        before = self.seen[-1] if self.seen else None
+        super()._record(box)
+        if self.seen and self.seen[-1] is not before:
+            self.map.stood(*self.target_xy)
+
+
+class BearingKeepWalkedChase(BearingKeepChase, WalkedChase):
+    pass
+
+
+class NearChase(_OwnMap):
+    MAP = NearMaskMap
+
+
+def _agent(make_chase):
+    class Variant(HIEVTMapSearchAgent):
+        def __init__(self, **kwargs):
+            reflexes = SearchReflexes(progress_test=True, map_chase=True)
+            reflexes.map_chase = make_chase(reflexes)
+            kwargs.setdefault("reflexes", reflexes)
+            super().__init__(**kwargs)
+    return Variant
+
+
+BearingKeep = _agent(lambda r: BearingKeepChase())
+BearingKeep20 = _agent(lambda r: BearingKeep20Chase())
+HiddenOnly = _agent(lambda r: HiddenOnlyChase())
+FarOnlyWhileSeen = _agent(lambda r: FarOnlyWhileSeenChase())
+CloseExit = _agent(lambda r: CloseExitChase(r.exit_search))
+Walked = _agent(lambda r: WalkedChase())
+BearingKeepWalked = _agent(lambda r: BearingKeepWalkedChase())
+Near = _agent(lambda r: NearChase())
