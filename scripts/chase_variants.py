@@ -29,7 +29,7 @@ import numpy as np
 from uc_evt_bench.geometry import bbox_to_polar
 from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.mapchase import MapChase
-from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap
+from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap, shifted_cells
 from uc_evt_bench.hievt.search import SearchReflexes, turn_command_deg
 
 
@@ -105,14 +105,11 @@ class WalkedMaskMap(MaskMap):
         return super()._blocked_window(i, j, k) & ~self.walked[i - k:i + k + 1, j - k:j + k + 1]
 
     def _recentre(self):
-        mid = self.CELLS * self.RES / 2
-        if abs(self.x - mid) >= self.RECENTRE_M or abs(self.y - mid) >= self.RECENTRE_M:
-            di, dj = int(round((self.x - mid) / self.RES)), int(round((self.y - mid) / self.RES))
-            n, shifted = self.CELLS, np.zeros_like(self.walked)
-            shifted[max(0, -di):min(n, n - di), max(0, -dj):min(n, n - dj)] = \
-                self.walked[max(0, di):min(n, n + di), max(0, dj):min(n, n + dj)]
-            self.walked = shifted
+        before = self.x, self.y
         super()._recentre()
+        di, dj = (int(round((b - a) / self.RES)) for b, a in zip(before, (self.x, self.y)))
+        if di or dj:
+            self.walked = shifted_cells(self.walked, di, dj)
 
 
 class NearMaskMap(MaskMap):

@@ -181,15 +181,21 @@ class MaskMap:
         if abs(self.x - mid) < self.RECENTRE_M and abs(self.y - mid) < self.RECENTRE_M:
             return
         di, dj = int(round((self.x - mid) / self.RES)), int(round((self.y - mid) / self.RES))
-        n, shifted = self.CELLS, np.zeros_like(self.score)
-        shifted[max(0, -di):min(n, n - di), max(0, -dj):min(n, n - dj)] = \
-            self.score[max(0, di):min(n, n + di), max(0, dj):min(n, n + dj)]
-        self.score = shifted
+        self.score = shifted_cells(self.score, di, dj)
         self.cars[:] = False
         dx, dy = di * self.RES, dj * self.RES
         self.x, self.y = self.x - dx, self.y - dy
         for moved_by in self.on_shift:
             moved_by(dx, dy)
+
+
+def shifted_cells(cells: np.ndarray, di: int, dj: int) -> np.ndarray:
+    """``cells`` moved by (-di, -dj): what stood at cell (i, j) now stands at (i - di, j - dj); zeros come in."""
+    n, m = cells.shape
+    out = np.zeros_like(cells)
+    out[max(0, -di):min(n, n - di), max(0, -dj):min(m, m - dj)] = \
+        cells[max(0, di):min(n, n + di), max(0, dj):min(m, m + dj)]
+    return out
 
 
 def _lowest_row(pixels: np.ndarray, size: int) -> np.ndarray:
