@@ -1,0 +1,57 @@
+"""scripts/chase_variants.py, session 31's variants of the map chase (not shipped), on hand-drawn masks."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uc_evt_bench.world import categories
+from uc_evt_bench.world.camera import target_box
+
+_SPEC = importlib.util.spec_from_file_location("chase_variants",
+                                               Path(__file__).parents[1] / "scripts" / "chase_variants.py")
+variants = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(variants)
+
+
+def _behind_a_low_wall(height_px: int) -> np.ndarray:
+    """A target straight ahead, its box ``height_px`` tall (56 / height metres away), behind a low wall whose foot
+    is 1.31 m ahead: the corridor test says blocked, and the shipped chase goes round from the second view."""
+    view = np.zeros((64, 64, 3), np.uint8)
+    view[44 - height_px:44, 30:34] = 255
+    view[50:57, 20:45] = categories.PALETTE[categories.WALL]
+    return view
+
+
+def _second_view_action(chase, view):
+    box = target_box(view)
+    chase.action_for(view, box, 300.0, 0.0)
+    return chase.action_for(view, box, 300.0, 0.0)
+
+
+def test_the_near_target_variant_leaves_a_whole_box_within_4_m_to_the_policy():
+    far, near = _behind_a_low_wall(12), _behind_a_low_wall(19)  # 4.67 m and 2.95 m
+    assert _second_view_action(variants.FarOnlyWhileSeenChase(), far) is not None
+    chase = variants.FarOnlyWhileSeenChase()
+    assert _second_view_action(chase, near) is None and chase.oracle.chasing
+    assert _second_view_action(variants.MapChase(), near) is not None  # the shipped chase drives there
+
+
+def test_the_hidden_only_variant_leaves_every_whole_box_to_the_policy():
+    chase = variants.HiddenOnlyChase()
+    assert _second_view_action(chase, _behind_a_low_wall(12)) is None and chase.oracle.chasing
+
+
+def test_where_the_target_stood_is_free_within_half_a_metre_and_scrolls_with_the_map():
+    walked = variants.WalkedMaskMap()
+    walked.score[100:200, 100:200] = 5  # all obstacle
+    walked.stood(15.05, 15.05)  # the middle of cell (150, 150)
+    # The lattice points within 5 cells: 81, less the 8 at (±3, ±4) and (±4, ±3), where (0.3 m)² + (0.4 m)² rounds
+    # above (0.5 m)² in floating point (as in the runs the docs report).
+    assert 10_000 - walked.blocked()[100:200, 100:200].sum() == 73
+    assert not walked.blocked()[155, 150] and walked.blocked()[156, 150]
+    walked.x = 15.0 + 8.12  # past RECENTRE_M (8 m) from the middle: the map scrolls by round(81.2) = 81 cells
+    walked._recentre()
+    assert walked.walked[150 - 81, 150] and walked.walked.sum() == 73
+    assert walked.x == pytest.approx(15.02)
