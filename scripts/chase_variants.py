@@ -124,10 +124,11 @@ class NearMaskMap(MaskMap):
 
 
 class _OwnMap(MapChase):
+    """The chase over a map of another class (``MAP``)."""
     MAP = MaskMap
 
-    def __init__(self, *args):
-        super().__init__(*args)
+    def __init__(self):
+        super().__init__()
         self.map = self.MAP()
         self.map.on_shift.append(self._shifted)
         self.reset()
