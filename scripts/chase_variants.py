@@ -128,10 +128,7 @@ class _OwnMap(MapChase):
     MAP = MaskMap
 
     def __init__(self):
-        super().__init__()
-        self.map = self.MAP()
-        self.map.on_shift.append(self._shifted)
-        self.reset()
+        super().__init__(self.MAP())
 
 
 class WalkedChase(_OwnMap):
@@ -155,7 +152,7 @@ class NearChase(_OwnMap):
 def _agent(make_chase):
     class Variant(HIEVTMapSearchAgent):
         def __init__(self, **kwargs):
-            reflexes = SearchReflexes(progress_test=True, map_chase=True)
+            reflexes = SearchReflexes(progress_test=True)  # its own chase is not built, only to be replaced
             reflexes.map_chase = make_chase(reflexes)
             kwargs.setdefault("reflexes", reflexes)
             super().__init__(**kwargs)

@@ -53,8 +53,10 @@ class MapChase:
     CARRY_STEPS = 30  # a hidden target is carried on for 3 s
     MAX_STEP_M = 0.2  # 2 m/s
 
-    def __init__(self):
-        self.map, self.watch, self.oracle = MaskMap(), BlockedWalkWatch(), BeliefPlannedOracle()
+    def __init__(self, mask_map: MaskMap | None = None):
+        """``mask_map``: the map to chase over (default: a new ``MaskMap``)."""
+        self.map = mask_map if mask_map is not None else MaskMap()
+        self.watch, self.oracle = BlockedWalkWatch(), BeliefPlannedOracle()
         self.map.on_shift.append(self._shifted)
         self.reset()
 
