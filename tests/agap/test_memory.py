@@ -9,7 +9,8 @@ from uc_evt_bench.hievt.agap.augment import random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.inputs import (TURN_DEG_PER_COMMAND, LastSeen, goal_plane_np, last_seen, network_input,
-                                            network_input_np, target_boxes, turned_box, turned_last_seen)
+                                            network_input_np, seen_weight, target_boxes, turned_box,
+                                            turned_last_seen)
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 
@@ -212,3 +213,12 @@ def test_turned_data_hold_the_turned_boxes(tiny_root, data):
     assert np.array_equal(turned.seen_box[s:s + t + 1], boxes) and np.array_equal(turned.seen_weight, data.seen_weight)
     with pytest.raises(ValueError, match="memory_input must be one of"):
         OfflineData.from_minari(None, memory_input="turned")
+
+
+def test_the_last_seen_plane_is_correctly_rounded():
+    # ages 12 and 13 at SEEN_HALF_LIFE 20: 2 ** -0.6 = 0.65975394448..., the nearest float32 0x3f28e5a2, where
+    # numpy's AVX-512 exp2 gives 0x3f28e5a3 (tests/agap/test_portable_math.py); 2 ** -0.65 = 0.63728032419...,
+    # 0x3f2324ce
+    assert [int(seen_weight(age).view(np.uint32)) for age in (12, 13)] == [0x3F28E5A2, 0x3F2324CE]
+    assert seen_weight(0) == 1.0 and seen_weight(20) == 0.5 and seen_weight(np.inf) == 0.0
+    assert seen_weight(np.array([[40, 60]])).tolist() == [[0.25, 0.125]]

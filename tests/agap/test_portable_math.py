@@ -108,3 +108,31 @@ def test_a_one_plane_input_takes_the_image_goals_convolution_kernels(one_plane):
     image = convolution_kernels("image")
     assert len(image) == 2 and all("acdb" in src and "acdb" in dst for _, src, dst in image), image  # NHWC
     assert convolution_kernels(one_plane) == image
+
+
+# numpy picks its own loops by CPU, apart from MKL and oneDNN: on an AVX-512 CPU its float32 exp2 and float64
+# tan and arctan are SVML's, which round otherwise than its AVX2 loops (libm's). The last-seen plane's value
+# came from numpy's exp2, so `hievt`'s records, made on an AVX2 CPU, parted on an AVX-512 one (CI, stop 37:
+# a switches episode's return 7.5e-6 off). Both now come from Python floats, whatever loops numpy runs.
+MEMORY_INPUTS = """
+import hashlib, numpy as np
+from uc_evt_bench.hievt.agap.inputs import seen_weight, turned_box
+weights = seen_weight(np.arange(2001))
+boxes = [turned_box((cx, 0.4, 0.1, 0.2), deg) for cx in np.linspace(0, 1, 101) for deg in (-40.0, -3.0, 7.5, 30.0)]
+print(hashlib.sha1(weights.tobytes() + np.asarray(boxes).tobytes()).hexdigest())
+"""
+NUMPY_AVX512 = """
+import numpy as np
+try:
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+except ImportError:  # numpy 1.x
+    from numpy.core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+print(",".join(t for t in __cpu_dispatch__ if (t.startswith("AVX512") or t == "X86_V4") and __cpu_features__.get(t)))
+"""
+
+
+def test_the_memory_inputs_are_the_same_whatever_loops_numpy_runs():
+    avx512 = last_line(["-c", NUMPY_AVX512])
+    if not avx512:
+        pytest.skip("numpy runs no AVX-512 loops on this CPU: nothing to switch off")
+    assert last_line(["-c", MEMORY_INPUTS]) == last_line(["-c", MEMORY_INPUTS], NPY_DISABLE_CPU_FEATURES=avx512)

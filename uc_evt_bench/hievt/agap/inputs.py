@@ -9,6 +9,7 @@ target is 255, other people, obstacles, walls and vehicles 96–124, background 
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import torch
@@ -21,7 +22,7 @@ TARGET_GREY = 255  # the target's grey level; with mask_input "target" the plane
 SEEN_HALF_LIFE = 20  # steps (2 s at the env's 10 Hz) over which the last-seen plane's value halves
 NO_BOX = (0.0, 0.0, 0.0, 0.0)  # the last-seen box before the target was first seen: a plane of zeros
 TURN_DEG_PER_COMMAND = 3.0  # the env's turn command 1 is 30 deg/s (ANGULAR_SCALE_DPS) over a 0.1 s step
-_HALF_VIEW_TAN = float(np.tan(np.radians(CAMERA_HFOV_DEG / 2)))
+_HALF_VIEW_TAN = math.tan(math.radians(CAMERA_HFOV_DEG / 2))
 
 
 def grey(mask: np.ndarray) -> np.ndarray:
@@ -76,7 +77,14 @@ def target_boxes(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def seen_weight(age: np.ndarray) -> np.ndarray:
     """The last-seen plane's value after ``age`` steps without the target (0: seen now): 1 halving every
     ``SEEN_HALF_LIFE`` steps; an infinite age (never seen) gives 0."""
-    return np.exp2(-np.asarray(age, np.float32) / np.float32(SEEN_HALF_LIFE)).astype(np.float32)
+    exponent = -np.asarray(age, np.float32) / np.float32(SEEN_HALF_LIFE)
+    # 2 ** x in Python floats (libm's pow in double, rounded once to float32), not numpy's float32 exp2: numpy's
+    # AVX-512 loops (SVML) put 255 of the ages 0-2000 one unit in the last place off its AVX2 loops (which give
+    # these values), and the policy carries that bit into a trajectory (docs/leaderboard.md, session 32).
+    if exponent.ndim == 0:  # acting: one age a step
+        return np.float32(2.0 ** float(exponent))
+    values = np.fromiter((2.0 ** e for e in exponent.ravel().tolist()), np.float64, exponent.size)
+    return values.astype(np.float32).reshape(exponent.shape)
 
 
 def last_seen(grey_masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -97,9 +105,10 @@ def turned_box(box: tuple[float, ...], degrees: float) -> tuple[float, ...]:
     to the right: its centre moves left (right for a left turn), clipped to the image's edge (so a target left
     behind the edge stays at that edge); its size and height stay."""
     cx, cy, w, h = box
-    bearing = np.degrees(np.arctan((2.0 * cx - 1.0) * _HALF_VIEW_TAN)) - degrees
+    # math's, not numpy's, arctan and tan: numpy's AVX-512 loops round them otherwise than its AVX2 ones (libm's)
+    bearing = math.degrees(math.atan((2.0 * cx - 1.0) * _HALF_VIEW_TAN)) - degrees
     bearing = min(max(bearing, -89.0), 89.0)
-    cx = 0.5 + 0.5 * np.tan(np.radians(bearing)) / _HALF_VIEW_TAN
+    cx = 0.5 + 0.5 * math.tan(math.radians(bearing)) / _HALF_VIEW_TAN
     return float(np.float32(min(max(cx, 0.0), 1.0))), cy, w, h
 
 
