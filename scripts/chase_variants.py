@@ -55,7 +55,7 @@ class BearingKeep20Chase(BearingKeepChase):
 class HiddenOnlyChase(MapChase):
     def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
         action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
-        return action if box is None or self._cut(box) else None
+        return action if self.box_polar is None else None
 
 
 class FarOnlyWhileSeenChase(MapChase):
@@ -63,9 +63,9 @@ class FarOnlyWhileSeenChase(MapChase):
 
     def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
         action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
-        if action is None or box is None or self._cut(box):
+        if action is None or self.box_polar is None:
             return action
-        return None if bbox_to_polar(box)[0] / 100 < self.NEAR_M else action
+        return None if self.box_polar[0] / 100 < self.NEAR_M else action
 
 
 class CloseExitChase(MapChase):
@@ -134,9 +134,9 @@ class _OwnMap(MapChase):
 class WalkedChase(_OwnMap):
     MAP = WalkedMaskMap
 
-    def _record(self, box):
+    def _record(self):
         before = self.seen[-1] if self.seen else None
-        super()._record(box)
+        super()._record()
         if self.seen and self.seen[-1] is not before:
             self.map.stood(*self.target_xy)
 

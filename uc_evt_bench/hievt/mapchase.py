@@ -45,7 +45,8 @@ class BeliefPlannedOracle(PlannedOracle):
 
 class MapChase:
     """``reset()`` per episode; each step ``action_for(mask, box, goal_rho_cm, goal_theta_deg)`` (None: leave it to
-    the policy and the other reflexes), then ``moved(action)`` with the action taken."""
+    the policy and the other reflexes), then ``moved(action)`` with the action taken. ``box_polar``: the step's box
+    as (rho cm, theta deg) where it is whole, else None."""
 
     EDGE = 0.02  # a box this near the image's side or top is cut: its centre and height say little
     MAX_RECEDE_M = 0.35
@@ -64,7 +65,7 @@ class MapChase:
         self.map.reset()
         self.watch.reset()
         self.oracle.reset()
-        self.target_xy, self.last_rho_m, self.planner_age = None, None, math.inf
+        self.target_xy, self.last_rho_m, self.planner_age, self.box_polar = None, None, math.inf, None
         self.seen, self.step, self.hidden_steps = deque(maxlen=self.VELOCITY_STEPS), 0, 0
         self.tracker, self.walker = SimpleNamespace(x=0.0, y=0.0, yaw=0.0), SimpleNamespace(x=0.0, y=0.0)
         self.oracle.world = SimpleNamespace(tracker=self.tracker, target=SimpleNamespace(walker=self.walker),
@@ -73,8 +74,10 @@ class MapChase:
     def action_for(self, mask: np.ndarray, box, goal_rho_cm: float, goal_theta_deg: float) -> np.ndarray | None:
         self.map.observe(mask)
         self.step += 1
+        # the box's distance and bearing, where it is whole (a cut box's centre and height say little)
+        self.box_polar = None if box is None or self._cut(box) else bbox_to_polar(box)
         if box is not None:
-            self._record(box)
+            self._record()
             self.hidden_steps = 0
         else:
             self._carry_on()
@@ -96,8 +99,8 @@ class MapChase:
         self.planner_age += 1
         forward, right = self.map.to_tracker(*self.target_xy)
         rho, theta = math.hypot(forward, right) * 100, math.degrees(math.atan2(right, forward))
-        if box is not None and not self._cut(box):
-            rho, theta = bbox_to_polar(box)
+        if self.box_polar is not None:
+            rho, theta = self.box_polar
         action = oracle.act({"mask": mask}, {"rho": rho, "theta": theta, "target_visible": box is not None,
                                              "goal_rho": goal_rho_cm, "goal_theta": goal_theta_deg})
         return action if oracle.chasing else None
@@ -109,10 +112,11 @@ class MapChase:
         cx, cy, w, h = box
         return cx - w / 2 < self.EDGE or cx + w / 2 > 1 - self.EDGE or cy - h / 2 < self.EDGE
 
-    def _record(self, box) -> None:
-        if self._cut(box):
+    def _record(self) -> None:
+        """The target where this step's whole box puts it (``box_polar``); a cut box moves nothing."""
+        if self.box_polar is None:
             return
-        rho_cm, theta_deg = bbox_to_polar(box)
+        rho_cm, theta_deg = self.box_polar
         rho_m = rho_cm / 100
         if self.last_rho_m is not None:
             rho_m = min(rho_m, self.last_rho_m + self.MAX_RECEDE_M)
