@@ -15,7 +15,7 @@ import math
 import cv2
 import numpy as np
 
-from uc_evt_bench.geometry import CAMERA_HFOV_DEG
+from uc_evt_bench.geometry import FOCAL
 from uc_evt_bench.world import categories
 
 # The palette's green channel alone tells the six categories apart.
@@ -34,7 +34,7 @@ _IS_LEFT_OUT = np.isin(np.arange(256), [*MOVERS, OUTSIDE])
 
 @functools.lru_cache(maxsize=4)
 def _intrinsics(size: int) -> tuple[np.ndarray, np.ndarray]:
-    focal = (size / 2) / math.tan(math.radians(CAMERA_HFOV_DEG) / 2)
+    focal = FOCAL * size  # geometry's normalised focal length in pixels
     c = (size - 1) / 2
     k = np.array([[focal, 0.0, c], [0.0, focal, c], [0.0, 0.0, 1.0]])
     return k, np.linalg.inv(k)
