@@ -1,0 +1,210 @@
+"""``hievt-search-map`` with parts of its belief world replaced by the truth: privileged diagnostics of where its
+chase loses what the planned oracle keeps (docs/agap.md, "What the mask map costs", session 32). Each is an agent
+for the runner (privileged: reported, never ranked):
+
+    UNSEEN=BrassGardens,ContainerYard,DesertRuins,ModularOldTown,OldFactory,ParkingLot,RoofCity,Suburb,Supermarket
+    python -m uc_evt_bench.run --agent scripts/belief_truth.py:TruthSeen --protocol main --scenes $UNSEEN \\
+        --episodes 10 --seed 7300000 --workers 2
+
+- ``TruthTarget``: the chase knows where the target stands (its distance and bearing from the true poses); the
+  map and the pose stay the masks'.
+- ``TruthGrid``: the planner's grid is the scene's true static obstacles, laid into the map's frame by the true
+  pose now (so it is right round the tracker whatever dead reckoning has drifted), with the view's vehicles as the
+  masks mark them; the target stays the masks'. ``TruthBoth``: both. ``TruthAll``: both, and the planner's grid
+  has the scene's ground heights (the belief grid is level).
+- ``TruthSeen``: the true obstacles only in the cells the masks hold evidence on (a foot or a free sight line not
+  yet faded), the rest free as the belief map has them: what a map that read what it saw without error would give.
+- ``NoFalse`` / ``NoMissed``: the belief map less its false obstacles / plus the true ones it has evidence on and
+  does not block.
+
+The dead reckoning (``MaskMap._free_at``) keeps the belief map in every case.
+
+Run as a script, it counts how often ``hievt-search-map``'s own map blocks a cell the scene leaves free, among the
+cells it holds evidence on, by distance from the tracker (every step of the episodes; the truth laid in as
+``TruthGridMap`` does, whose 0.2 m cells are marked wherever an obstacle touches them, so the share is if anything
+low):
+
+    python scripts/belief_truth.py --scenes ModularOldTown,Supermarket --episodes 3 --seed 7300000
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+
+import numpy as np
+
+from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
+from uc_evt_bench.hievt.mapchase import MapChase
+from uc_evt_bench.hievt.maskmap import MaskMap
+from uc_evt_bench.hievt.search import SearchReflexes
+from uc_evt_bench.world.navigation import OccupancyGrid
+from uc_evt_bench.runner.protocols import make_jobs
+from uc_evt_bench.runner.replay import EpisodeReplay
+
+BANDS_M = ((0.0, 1.5), (1.5, 3.0), (3.0, 4.5))  # distance from the tracker [m]
+
+
+def tracker_frame(tracker, x: float, y: float) -> tuple[float, float]:
+    """World point (x, y) as (forward, right) [m] of the true tracker (``MaskMap.to_tracker``'s convention)."""
+    dx, dy = x - tracker.x, y - tracker.y
+    c, s = math.cos(tracker.yaw), math.sin(tracker.yaw)
+    return dx * c + dy * s, dx * s - dy * c
+
+
+class TruthGridMap(MaskMap):
+    """``blocked()``: the scene's true static obstacles in the map's frame (off the scene: blocked), plus the view's
+    vehicles; ``world`` is set by the agent's ``attach``."""
+
+    world = None
+
+    def true_blocked(self) -> np.ndarray:
+        return self._true_cells("blocked", True)
+
+    def _true_cells(self, layer: str, off_scene) -> np.ndarray:
+        """The true grid's ``layer`` ("blocked" or "height_m") at each map cell's centre; ``off_scene`` beyond it."""
+        t, grid = self.world.tracker, self.world.scene.grid
+        centres = (np.arange(self.CELLS) + 0.5) * self.RES
+        mx, my = np.meshgrid(centres, centres, indexing="ij")
+        dx, dy = mx - self.x, my - self.y
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        forward, right = dx * c + dy * s, dx * s - dy * c  # to_tracker, vectorised
+        tc, ts = math.cos(t.yaw), math.sin(t.yaw)
+        wx, wy = t.x + forward * tc + right * ts, t.y + forward * ts - right * tc  # the true tracker's to_map
+        i = np.floor((wx - grid.origin_m[0]) / grid.resolution_m).astype(int)
+        j = np.floor((wy - grid.origin_m[1]) / grid.resolution_m).astype(int)
+        inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
+        values = getattr(grid, layer)
+        out = np.full(mx.shape, off_scene, values.dtype)
+        out[inside] = values[i[inside], j[inside]]
+        return out
+
+    def blocked(self) -> np.ndarray:
+        return self.true_blocked() | self.cars
+
+
+class TruthGroundMap(TruthGridMap):
+    """``TruthGridMap`` whose planner's grid also has the scene's ground heights (the belief map's is level, so its
+    planner takes a step too high to climb for floor)."""
+
+    def grid(self) -> OccupancyGrid:
+        heights = self._true_cells("height_m", 0.0).astype(np.float32)
+        return OccupancyGrid((0.0, 0.0), self.RES, self.blocked(), heights, self.world.scene.grid.max_step_m)
+
+
+class TruthSeenMap(TruthGridMap):
+    def blocked(self) -> np.ndarray:
+        return (self.true_blocked() & (self.score != 0)) | self.cars
+
+
+class NoFalseMap(TruthGridMap):
+    def blocked(self) -> np.ndarray:
+        return MaskMap.blocked(self) & (self.true_blocked() | self.cars)
+
+
+class NoMissedMap(TruthGridMap):
+    def blocked(self) -> np.ndarray:
+        return MaskMap.blocked(self) | (self.true_blocked() & (self.score != 0))
+
+
+class TruthChase(MapChase):
+    """The chase over ``mask_map``; with ``truth_target`` the target's position is the true one every step."""
+
+    def __init__(self, mask_map: MaskMap | None = None, truth_target: bool = False):
+        self.world, self.truth_target = None, truth_target
+        super().__init__(mask_map)
+
+    def bind(self, world) -> None:
+        self.world = world
+        if isinstance(self.map, TruthGridMap):
+            self.map.world = world
+
+    def _cut(self, box) -> bool:
+        # knowing the target, no box is read: the oracle's distance and bearing come from target_xy
+        return True if self.truth_target else super()._cut(box)
+
+    def _record(self) -> None:
+        self._truth() if self.truth_target else super()._record()
+
+    def _carry_on(self) -> None:
+        if not self.truth_target:
+            return super()._carry_on()
+        self.hidden_steps += 1
+        self._truth()
+
+    def _truth(self) -> None:
+        walker = self.world.target.walker
+        self.target_xy = self._clamped(self.map.to_map(*tracker_frame(self.world.tracker, walker.x, walker.y)))
+        self.seen.append((self.step, self.target_xy))
+
+
+def _privileged(make_chase):
+    class Diagnostic(HIEVTMapSearchAgent):
+        privileged = True
+
+        def __init__(self, **kwargs):
+            reflexes = SearchReflexes(progress_test=True)  # its own chase is not built, only to be replaced
+            reflexes.map_chase = self.chase = make_chase()
+            kwargs.setdefault("reflexes", reflexes)
+            super().__init__(**kwargs)
+
+        def attach(self, env) -> None:
+            self.chase.bind(env.unwrapped.world)
+
+        def act(self, observation, info=None):
+            return super().act(observation)
+    return Diagnostic
+
+
+TruthTarget = _privileged(lambda: TruthChase(truth_target=True))
+TruthGrid = _privileged(lambda: TruthChase(TruthGridMap()))
+TruthBoth = _privileged(lambda: TruthChase(TruthGridMap(), truth_target=True))
+TruthSeen = _privileged(lambda: TruthChase(TruthSeenMap()))
+TruthAll = _privileged(lambda: TruthChase(TruthGroundMap(), truth_target=True))
+NoFalse = _privileged(lambda: TruthChase(NoFalseMap()))
+NoMissed = _privileged(lambda: TruthChase(NoMissedMap()))
+
+
+def false_obstacles(scenes: str, episodes: int, seed: int,
+                    env_kwargs: tuple = ()) -> dict[tuple[str, tuple], list[int]]:
+    """(scene, band) -> [cells blocked that the scene leaves free, cells blocked], over every step of
+    ``hievt-search-map`` on the protocol's episodes (``env_kwargs``: the env's, as (name, value) pairs), among the
+    cells its map holds evidence on."""
+    counts = collections.defaultdict(lambda: [0, 0])
+    agent = HIEVTMapSearchAgent()
+    for job in make_jobs("main", scenes, episodes, seed, env_kwargs):
+        replay = EpisodeReplay(agent, job)
+        truth = TruthGridMap()
+        truth.world = replay.env.unwrapped.world
+        scene = job.condition.env_id.split("-")[1]
+        for _obs, _info, action in replay:
+            if action is None:
+                break
+            m = agent.reflexes.map_chase.map  # as it stood when the agent chose this action
+            truth.x, truth.y, truth.yaw = m.x, m.y, m.yaw
+            blocked, free = m.score > 0, ~truth.true_blocked()
+            i, j = np.nonzero(m.score != 0)
+            distance = np.hypot((i + 0.5) * m.RES - m.x, (j + 0.5) * m.RES - m.y)
+            for band in BANDS_M:
+                sel = (distance >= band[0]) & (distance < band[1])
+                counts[scene, band][0] += int((blocked[i[sel], j[sel]] & free[i[sel], j[sel]]).sum())
+                counts[scene, band][1] += int(blocked[i[sel], j[sel]].sum())
+        replay.close()
+    return dict(counts)
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--scenes", required=True, help="comma-separated scene names")
+    p.add_argument("--episodes", type=int, default=3, help="episodes per scene")
+    p.add_argument("--seed", type=int, default=7300000)
+    a = p.parse_args(argv)
+    counts = false_obstacles(a.scenes, a.episodes, a.seed)
+    print("scene            band      free in the scene / blocked on the map")
+    for (scene, (near, far)), (wrong, blocked) in sorted(counts.items()):
+        print(f"{scene:16s} {near:.1f}-{far:.1f} m {wrong / max(1, blocked):.2f} ({wrong} of {blocked})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,67 @@
+"""scripts/belief_truth.py, the privileged diagnostics of hievt-search-map's belief world: hand-worked frames."""
+
+import importlib.util
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from uc_evt_bench.world.navigation import OccupancyGrid
+
+_SPEC = importlib.util.spec_from_file_location("belief_truth",
+                                               Path(__file__).parents[1] / "scripts" / "belief_truth.py")
+belief_truth = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(belief_truth)
+
+
+def _world():
+    """A 10 m x 10 m scene of 0.2 m cells with one obstacle cell, x in [2.0, 2.2), y in [5.0, 5.2); the tracker at
+    (2, 3) facing +y (yaw 90°), the target at (2, 6)."""
+    blocked = np.zeros((50, 50), bool)
+    blocked[10, 25] = True
+    grid = OccupancyGrid((0.0, 0.0), 0.2, blocked, np.zeros((50, 50), np.float32))
+    return SimpleNamespace(tracker=SimpleNamespace(x=2.0, y=3.0, yaw=math.pi / 2), scene=SimpleNamespace(grid=grid),
+                           target=SimpleNamespace(walker=SimpleNamespace(x=2.0, y=6.0)))
+
+
+def test_a_world_point_in_the_true_trackers_frame():
+    world = _world()
+    forward, right = belief_truth.tracker_frame(world.tracker, 2.0, 6.0)  # 3 m straight ahead
+    assert math.isclose(forward, 3.0) and abs(right) < 1e-12
+    forward, right = belief_truth.tracker_frame(world.tracker, 3.0, 3.0)  # facing +y, +x is on the right
+    assert abs(forward) < 1e-12 and math.isclose(right, 1.0)
+
+
+def test_the_true_grid_is_laid_into_the_maps_frame_by_the_true_pose():
+    truth = belief_truth.TruthGridMap()
+    truth.world = _world()
+    blocked = truth.blocked()  # the map's pose: (15, 15), yaw 0 (facing +x), its 0.1 m cells
+    # the obstacle's cell centre (2.1, 5.1) is 2.1 m ahead and 0.1 m right of the true tracker: in the map's frame
+    # (15 + 2.1, 15 - 0.1) = (17.1, 14.9), map cell (171, 149); the 0.2 m cell, 2.0-2.2 m ahead and 0-0.2 m right,
+    # covers map x 17.0-17.2 and y 14.8-15.0: map cells 170-171 x 148-149
+    assert blocked[171, 149] and blocked[170:172, 148:150].all()
+    assert blocked[165:180, 140:160].sum() == 4
+    assert not blocked[150, 150]  # where the tracker stands
+    assert blocked[150, 250]  # 10 m to the map's right: 10 m behind the true tracker, off the scene
+    truth.score[170, 149] = 1  # a cell the masks hold evidence on
+    seen = belief_truth.TruthSeenMap()
+    seen.world, seen.score = truth.world, truth.score
+    assert np.argwhere(seen.blocked()).tolist() == [[170, 149]]
+
+
+def test_the_truth_target_chase_puts_the_target_where_it_stands():
+    chase = belief_truth.TruthChase(truth_target=True)
+    chase.bind(_world())
+    chase.step = 1
+    chase._record()  # 3 m ahead of the true tracker: 3 m ahead of the map's, (18, 15)
+    assert np.allclose(chase.target_xy, (18.0, 15.0))
+    assert chase._cut((0.5, 0.5, 0.1, 0.3))  # no box is read
+
+
+def test_false_obstacles_counts_each_blocked_cell_once_per_step():
+    # 20 steps of a real ParkingLot episode: every band is counted, its wrong cells among its blocked ones
+    counts = belief_truth.false_obstacles("ParkingLot", 1, 7300000, (("max_steps", 20),))
+    assert set(counts) == {("ParkingLot", band) for band in belief_truth.BANDS_M}
+    assert all(0 <= wrong <= blocked for wrong, blocked in counts.values())
+    assert sum(blocked for _, blocked in counts.values()) > 0
