@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import math
 
 import numpy as np
 
@@ -39,18 +38,11 @@ from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.mapchase import MapChase
 from uc_evt_bench.hievt.maskmap import MaskMap
 from uc_evt_bench.hievt.search import SearchReflexes
-from uc_evt_bench.world.navigation import OccupancyGrid
 from uc_evt_bench.runner.protocols import make_jobs
 from uc_evt_bench.runner.replay import EpisodeReplay
+from uc_evt_bench.world.navigation import OccupancyGrid
 
 BANDS_M = ((0.0, 1.5), (1.5, 3.0), (3.0, 4.5))  # distance from the tracker [m]
-
-
-def tracker_frame(tracker, x: float, y: float) -> tuple[float, float]:
-    """World point (x, y) as (forward, right) [m] of the true tracker (``MaskMap.to_tracker``'s convention)."""
-    dx, dy = x - tracker.x, y - tracker.y
-    c, s = math.cos(tracker.yaw), math.sin(tracker.yaw)
-    return dx * c + dy * s, dx * s - dy * c
 
 
 class TruthGridMap(MaskMap):
@@ -59,26 +51,27 @@ class TruthGridMap(MaskMap):
 
     world = None
 
-    def true_blocked(self) -> np.ndarray:
-        return self._true_cells("blocked", True)
-
-    def _true_cells(self, layer: str, off_scene) -> np.ndarray:
-        """The true grid's ``layer`` ("blocked" or "height_m") at each map cell's centre; ``off_scene`` beyond it."""
-        t, grid = self.world.tracker, self.world.scene.grid
+    def scene_cells(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each map cell's centre as a cell (i, j) of the scene's grid, laid in by the true pose now, and whether it
+        is on the scene."""
         centres = (np.arange(self.CELLS) + 0.5) * self.RES
-        mx, my = np.meshgrid(centres, centres, indexing="ij")
-        dx, dy = mx - self.x, my - self.y
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        forward, right = dx * c + dy * s, dx * s - dy * c  # to_tracker, vectorised
-        tc, ts = math.cos(t.yaw), math.sin(t.yaw)
-        wx, wy = t.x + forward * tc + right * ts, t.y + forward * ts - right * tc  # the true tracker's to_map
+        forward, right = self.to_tracker(*np.meshgrid(centres, centres, indexing="ij"))
+        wx, wy = MaskMap.to_map(self.world.tracker, forward, right)  # the true tracker's to_map
+        grid = self.world.scene.grid
         i = np.floor((wx - grid.origin_m[0]) / grid.resolution_m).astype(int)
         j = np.floor((wy - grid.origin_m[1]) / grid.resolution_m).astype(int)
-        inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
-        values = getattr(grid, layer)
-        out = np.full(mx.shape, off_scene, values.dtype)
+        return i, j, (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
+
+    @staticmethod
+    def laid_in(values: np.ndarray, cells, off_scene) -> np.ndarray:
+        """The scene grid's ``values`` at ``cells`` (``scene_cells()``), ``off_scene`` where they fall off it."""
+        i, j, inside = cells
+        out = np.full(i.shape, off_scene, values.dtype)
         out[inside] = values[i[inside], j[inside]]
         return out
+
+    def true_blocked(self) -> np.ndarray:
+        return self.laid_in(self.world.scene.grid.blocked, self.scene_cells(), True)
 
     def blocked(self) -> np.ndarray:
         return self.true_blocked() | self.cars
@@ -89,8 +82,10 @@ class TruthGroundMap(TruthGridMap):
     planner takes a step too high to climb for floor)."""
 
     def grid(self) -> OccupancyGrid:
-        heights = self._true_cells("height_m", 0.0).astype(np.float32)
-        return OccupancyGrid((0.0, 0.0), self.RES, self.blocked(), heights, self.world.scene.grid.max_step_m)
+        scene, cells = self.world.scene.grid, self.scene_cells()
+        blocked = self.laid_in(scene.blocked, cells, True) | self.cars
+        heights = self.laid_in(scene.height_m, cells, 0.0).astype(np.float32)
+        return OccupancyGrid((0.0, 0.0), self.RES, blocked, heights, scene.max_step_m)
 
 
 class TruthSeenMap(TruthGridMap):
@@ -135,7 +130,8 @@ class TruthChase(MapChase):
 
     def _truth(self) -> None:
         walker = self.world.target.walker
-        self.target_xy = self._clamped(self.map.to_map(*tracker_frame(self.world.tracker, walker.x, walker.y)))
+        forward, right = MaskMap.to_tracker(self.world.tracker, walker.x, walker.y)  # the true tracker's to_tracker
+        self.target_xy = self._clamped(self.map.to_map(forward, right))
         self.seen.append((self.step, self.target_xy))
 
 

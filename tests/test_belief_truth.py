@@ -25,14 +25,6 @@ def _world():
                            target=SimpleNamespace(walker=SimpleNamespace(x=2.0, y=6.0)))
 
 
-def test_a_world_point_in_the_true_trackers_frame():
-    world = _world()
-    forward, right = belief_truth.tracker_frame(world.tracker, 2.0, 6.0)  # 3 m straight ahead
-    assert math.isclose(forward, 3.0) and abs(right) < 1e-12
-    forward, right = belief_truth.tracker_frame(world.tracker, 3.0, 3.0)  # facing +y, +x is on the right
-    assert abs(forward) < 1e-12 and math.isclose(right, 1.0)
-
-
 def test_the_true_grid_is_laid_into_the_maps_frame_by_the_true_pose():
     truth = belief_truth.TruthGridMap()
     truth.world = _world()
@@ -43,6 +35,8 @@ def test_the_true_grid_is_laid_into_the_maps_frame_by_the_true_pose():
     assert blocked[171, 149] and blocked[170:172, 148:150].all()
     assert blocked[165:180, 140:160].sum() == 4
     assert not blocked[150, 150]  # where the tracker stands
+    i, j, inside = truth.scene_cells()  # map cell (150, 150), at (15.05, 15.05): 0.05 m ahead, 0.05 m left
+    assert (i[150, 150], j[150, 150], inside[150, 150]) == (9, 15, True)  # world (1.95, 3.05)
     assert blocked[150, 250]  # 10 m to the map's right: 10 m behind the true tracker, off the scene
     truth.score[170, 149] = 1  # a cell the masks hold evidence on
     seen = belief_truth.TruthSeenMap()
@@ -56,6 +50,9 @@ def test_the_truth_target_chase_puts_the_target_where_it_stands():
     chase.step = 1
     chase._record()  # 3 m ahead of the true tracker: 3 m ahead of the map's, (18, 15)
     assert np.allclose(chase.target_xy, (18.0, 15.0))
+    chase.world.target.walker.x, chase.world.target.walker.y = 3.0, 3.0  # facing +y, +x is 1 m to the right
+    chase._carry_on()  # hidden: still the truth, 1 m right of the map's tracker, (15, 14)
+    assert np.allclose(chase.target_xy, (15.0, 14.0)) and chase.hidden_steps == 1
     assert chase._cut((0.5, 0.5, 0.1, 0.3))  # no box is read
 
 
