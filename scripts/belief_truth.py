@@ -11,13 +11,16 @@ for the runner (privileged: reported, never ranked):
 - ``TruthGrid``: the planner's grid is the scene's true static obstacles, laid into the map's frame by the true
   pose now (so it is right round the tracker whatever dead reckoning has drifted), with the view's vehicles as the
   masks mark them; the target stays the masks'. ``TruthBoth``: both. ``TruthAll``: both, and the planner's grid
-  has the scene's ground heights (the belief grid is level).
+  has the scene's ground heights (the belief grid is level). ``TruthPose``: the true pose carried into the map's
+  frame instead of dead reckoning, the masks' obstacles; ``TruthEverything``: the true pose, obstacles and target;
+  ``TruthEverythingSeen``: and the oracle told whether the env counts the target as seen (within 7.5 m and 45°,
+  pixels showing), where the others tell it whether the mask shows target pixels.
 - ``TruthSeen``: the true obstacles only in the cells the masks hold evidence on (a foot or a free sight line not
   yet faded), the rest free as the belief map has them: what a map that read what it saw without error would give.
 - ``NoFalse`` / ``NoMissed``: the belief map less its false obstacles / plus the true ones it has evidence on and
   does not block.
 
-The dead reckoning (``MaskMap._free_at``) keeps the belief map in every case.
+The dead reckoning (``MaskMap._free_at``) keeps the belief map in every case but ``TruthPose`` and ``TruthEverything``.
 
 Run as a script, it counts how often ``hievt-search-map``'s own map blocks a cell the scene leaves free, among the
 cells it holds evidence on, by distance from the tracker (every step of the episodes; the truth laid in as
@@ -31,6 +34,8 @@ from __future__ import annotations
 
 import argparse
 import collections
+import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -88,6 +93,47 @@ class TruthGroundMap(TruthGridMap):
         return OccupancyGrid((0.0, 0.0), self.RES, blocked, heights, scene.max_step_m)
 
 
+class TruePose:
+    """Mixin for a ``TruthGridMap``: the tracker's pose is the true one, carried into the map's frame from where the
+    episode started, in place of dead reckoning."""
+
+    def __init__(self):
+        super().__init__()
+        self.on_shift.append(self._shift_start)
+
+    def reset(self) -> None:
+        super().reset()
+        self._start = None  # the true pose and the map's at the first view
+
+    def _shift_start(self, dx: float, dy: float) -> None:
+        (true, (x, y, yaw)) = self._start
+        self._start = (true, (x - dx, y - dy, yaw))
+
+    def observe(self, mask: np.ndarray) -> None:
+        t = self.world.tracker
+        if self._start is None:
+            self._start = (SimpleNamespace(x=t.x, y=t.y, yaw=t.yaw), (self.x, self.y, self.yaw))
+        true, (x, y, yaw) = self._start
+        self.x, self.y = MaskMap.to_map(SimpleNamespace(x=x, y=y, yaw=yaw), *MaskMap.to_tracker(true, t.x, t.y))
+        self.yaw = (yaw + t.yaw - true.yaw + math.pi) % (2 * math.pi) - math.pi
+        self._recentre()
+        super().observe(mask)
+
+    def moved(self, action: np.ndarray) -> None:
+        """No dead reckoning: the next view reads the pose."""
+
+
+class TruthPoseMap(TruePose, TruthGridMap):
+    """The belief map's obstacles, the true pose."""
+
+    def blocked(self) -> np.ndarray:
+        return MaskMap.blocked(self)
+
+
+class TruthPoseGridMap(TruePose, TruthGridMap):
+    """The true obstacles and the true pose."""
+
+
 class TruthSeenMap(TruthGridMap):
     def blocked(self) -> np.ndarray:
         return (self.true_blocked() & (self.score != 0)) | self.cars
@@ -106,9 +152,13 @@ class NoMissedMap(TruthGridMap):
 class TruthChase(MapChase):
     """The chase over ``mask_map``; with ``truth_target`` the target's position is the true one every step."""
 
-    def __init__(self, mask_map: MaskMap | None = None, truth_target: bool = False):
-        self.world, self.truth_target = None, truth_target
+    def __init__(self, mask_map: MaskMap | None = None, truth_target: bool = False, truth_visible: bool = False):
+        self.world, self.truth_target, self.true_info = None, truth_target, None
         super().__init__(mask_map)
+        if truth_visible:  # the oracle told whether the env counts the target as seen, not whether pixels show it
+            belief_act = self.oracle.act
+            self.oracle.act = lambda obs, info: belief_act(
+                obs, {**info, "target_visible": bool(self.true_info["target_visible"])})
 
     def bind(self, world) -> None:
         self.world = world
@@ -149,6 +199,7 @@ def _privileged(make_chase):
             self.chase.bind(env.unwrapped.world)
 
         def act(self, observation, info=None):
+            self.chase.true_info = info
             return super().act(observation)
     return Diagnostic
 
@@ -158,6 +209,9 @@ TruthGrid = _privileged(lambda: TruthChase(TruthGridMap()))
 TruthBoth = _privileged(lambda: TruthChase(TruthGridMap(), truth_target=True))
 TruthSeen = _privileged(lambda: TruthChase(TruthSeenMap()))
 TruthAll = _privileged(lambda: TruthChase(TruthGroundMap(), truth_target=True))
+TruthPose = _privileged(lambda: TruthChase(TruthPoseMap()))
+TruthEverything = _privileged(lambda: TruthChase(TruthPoseGridMap(), truth_target=True))
+TruthEverythingSeen = _privileged(lambda: TruthChase(TruthPoseGridMap(), truth_target=True, truth_visible=True))
 NoFalse = _privileged(lambda: TruthChase(NoFalseMap()))
 NoMissed = _privileged(lambda: TruthChase(NoMissedMap()))
 

@@ -7,6 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from uc_evt_bench.hievt.mapchase import BeliefPlannedOracle
 from uc_evt_bench.world.navigation import OccupancyGrid
 
 _SPEC = importlib.util.spec_from_file_location("belief_truth",
@@ -62,3 +63,29 @@ def test_false_obstacles_counts_each_blocked_cell_once_per_step():
     assert set(counts) == {("ParkingLot", band) for band in belief_truth.BANDS_M}
     assert all(0 <= wrong <= blocked for wrong, blocked in counts.values())
     assert sum(blocked for _, blocked in counts.values()) > 0
+
+
+def test_the_true_pose_is_carried_into_the_maps_frame_from_the_first_view():
+    world, view = _world(), np.zeros((64, 64, 3), np.uint8)
+    pose = belief_truth.TruthPoseMap()
+    pose.world = world
+    pose.observe(view)  # the first view: the map's pose (15, 15, 0) stands for the true (2, 3, 90°)
+    assert (pose.x, pose.y, pose.yaw) == (15.0, 15.0, 0.0)
+    world.tracker.y, world.tracker.yaw = 4.0, math.pi  # 1 m ahead, then turned 90° left
+    pose.moved(np.array([1.0, 0.0]))  # no dead reckoning
+    pose.observe(view)
+    assert np.allclose((pose.x, pose.y, pose.yaw), (16.0, 15.0, math.pi / 2))
+    pose.on_shift[-1](0.5, 0.0)  # the map scrolled by 0.5 m: the start moves with it
+    pose.observe(view)
+    assert np.allclose((pose.x, pose.y), (15.5, 15.0))
+
+
+def test_the_seen_variant_tells_the_oracle_what_the_env_counts_as_seen(monkeypatch):
+    told = []
+    monkeypatch.setattr(BeliefPlannedOracle, "act", lambda self, obs, info: told.append(info["target_visible"]))
+    chase = belief_truth.TruthChase(truth_visible=True)
+    chase.true_info = {"target_visible": False}  # the env: too far or too far off, though pixels show it
+    chase.oracle.act({"mask": None}, {"target_visible": True, "rho": 800.0})
+    plain = belief_truth.TruthChase()
+    plain.oracle.act({"mask": None}, {"target_visible": True, "rho": 800.0})
+    assert told == [False, True]
