@@ -20,7 +20,7 @@ for the runner (privileged: reported, never ranked):
 - ``NoFalse`` / ``NoMissed``: the belief map less its false obstacles / plus the true ones it has evidence on and
   does not block.
 
-The dead reckoning (``MaskMap._free_at``) keeps the belief map in every case but ``TruthPose`` and ``TruthEverything``.
+The dead reckoning (``MaskMap._free_at``) keeps the belief map in every case but the three with the true pose.
 
 Run as a script, it counts how often ``hievt-search-map``'s own map blocks a cell the scene leaves free, among the
 cells it holds evidence on, by distance from the tracker (every step of the episodes; the truth laid in as
