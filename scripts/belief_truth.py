@@ -14,7 +14,9 @@ for the runner (privileged: reported, never ranked):
   has the scene's ground heights (the belief grid is level). ``TruthPose``: the true pose carried into the map's
   frame instead of dead reckoning, the masks' obstacles; ``TruthEverything``: the true pose, obstacles and target;
   ``TruthEverythingSeen``: and the oracle told whether the env counts the target as seen (within 7.5 m and 45°,
-  pixels showing), where the others tell it whether the mask shows target pixels.
+  pixels showing), where the others tell it whether the mask shows target pixels; ``TruthWorld``: and the other
+  people and the cars where they stand, laid into the map's frame for its oracle (the belief world has none of
+  them but the current view's vehicles, standing).
 - ``TruthSeen``: the true obstacles only in the cells the masks hold evidence on (a foot or a free sight line not
   yet faded), the rest free as the belief map has them: what a map that read what it saw without error would give.
 - ``NoFalse`` / ``NoMissed``: the belief map less its false obstacles / plus the true ones it has evidence on and
@@ -152,13 +154,32 @@ class NoMissedMap(TruthGridMap):
 class TruthChase(MapChase):
     """The chase over ``mask_map``; with ``truth_target`` the target's position is the true one every step."""
 
-    def __init__(self, mask_map: MaskMap | None = None, truth_target: bool = False, truth_visible: bool = False):
+    def __init__(self, mask_map: MaskMap | None = None, truth_target: bool = False, truth_visible: bool = False,
+                 truth_others: bool = False):
         self.world, self.truth_target, self.true_info = None, truth_target, None
         super().__init__(mask_map)
-        if truth_visible:  # the oracle told whether the env counts the target as seen, not whether pixels show it
+        if truth_visible or truth_others:
             belief_act = self.oracle.act
-            self.oracle.act = lambda obs, info: belief_act(
-                obs, {**info, "target_visible": bool(self.true_info["target_visible"])})
+
+            def act(obs, info):
+                if truth_visible:  # whether the env counts the target as seen, not whether pixels show it
+                    info = {**info, "target_visible": bool(self.true_info["target_visible"])}
+                if truth_others:
+                    self._lay_in_others()
+                return belief_act(obs, info)
+            self.oracle.act = act
+
+    def _lay_in_others(self) -> None:
+        """The other people and the cars where they truly stand now, in the map's frame, for the oracle (needs a
+        ``TruthGridMap``)."""
+        world, belief = self.world, self.oracle.world
+        belief.people = [None] + [
+            SimpleNamespace(walker=SimpleNamespace(x=0.0, y=0.0)) for _ in world.people[1:]]
+        for laid, q in zip(belief.people[1:], world.people[1:]):
+            laid.walker.x, laid.walker.y = self.map.to_map(*MaskMap.to_tracker(world.tracker, q.walker.x, q.walker.y))
+        traffic = world.scene.traffic
+        belief.scene.traffic = None if traffic is None else SimpleNamespace(
+            footprint=lambda pad_m: self.map.laid_in(traffic.footprint(pad_m), self.map.scene_cells(), False))
 
     def bind(self, world) -> None:
         self.world = world
@@ -212,6 +233,8 @@ TruthAll = _privileged(lambda: TruthChase(TruthGroundMap(), truth_target=True))
 TruthPose = _privileged(lambda: TruthChase(TruthPoseMap()))
 TruthEverything = _privileged(lambda: TruthChase(TruthPoseGridMap(), truth_target=True))
 TruthEverythingSeen = _privileged(lambda: TruthChase(TruthPoseGridMap(), truth_target=True, truth_visible=True))
+TruthWorld = _privileged(lambda: TruthChase(TruthPoseGridMap(), truth_target=True, truth_visible=True,
+                                            truth_others=True))
 NoFalse = _privileged(lambda: TruthChase(NoFalseMap()))
 NoMissed = _privileged(lambda: TruthChase(NoMissedMap()))
 

@@ -89,3 +89,19 @@ def test_the_seen_variant_tells_the_oracle_what_the_env_counts_as_seen(monkeypat
     plain = belief_truth.TruthChase()
     plain.oracle.act({"mask": None}, {"target_visible": True, "rho": 800.0})
     assert told == [False, True]
+
+
+def test_the_world_variant_lays_the_other_people_and_the_cars_into_the_maps_frame():
+    world = _world()
+    # people[0] is the target; another person 2 m ahead of the true tracker and 1 m to its right
+    world.people = [None, SimpleNamespace(walker=SimpleNamespace(x=3.0, y=5.0))]
+    cars = np.zeros((50, 50), bool)
+    cars[10, 25] = True  # a car on the obstacle's cell, x in [2.0, 2.2), y in [5.0, 5.2)
+    world.scene.traffic = SimpleNamespace(footprint=lambda pad_m: cars)
+    chase = belief_truth.TruthChase(belief_truth.TruthPoseGridMap(), truth_target=True, truth_others=True)
+    chase.bind(world)
+    chase._lay_in_others()  # the map's pose (15, 15, 0): 2 m ahead and 1 m right is (17, 14)
+    person = chase.oracle.world.people[1].walker
+    assert np.allclose((person.x, person.y), (17.0, 14.0))
+    laid = chase.oracle.world.scene.traffic.footprint(0.0)
+    assert np.argwhere(laid).tolist() == [[170, 148], [170, 149], [171, 148], [171, 149]]
