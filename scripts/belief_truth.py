@@ -173,10 +173,9 @@ class TruthChase(MapChase):
         """The other people and the cars where they truly stand now, in the map's frame, for the oracle (needs a
         ``TruthGridMap``)."""
         world, belief = self.world, self.oracle.world
-        belief.people = [None] + [
-            SimpleNamespace(walker=SimpleNamespace(x=0.0, y=0.0)) for _ in world.people[1:]]
-        for laid, q in zip(belief.people[1:], world.people[1:]):
-            laid.walker.x, laid.walker.y = self.map.to_map(*MaskMap.to_tracker(world.tracker, q.walker.x, q.walker.y))
+        laid_in = (self.map.to_map(*MaskMap.to_tracker(world.tracker, q.walker.x, q.walker.y))
+                   for q in world.people[1:])
+        belief.people = [None] + [SimpleNamespace(walker=SimpleNamespace(x=x, y=y)) for x, y in laid_in]
         traffic = world.scene.traffic
         belief.scene.traffic = None if traffic is None else SimpleNamespace(
             footprint=lambda pad_m: self.map.laid_in(traffic.footprint(pad_m), self.map.scene_cells(), False))
