@@ -12,21 +12,27 @@
 - ``Walked`` (T) / ``BearingKeepWalked``: cells within 0.5 m of where the target was seen standing are free.
 - ``Near`` (N): an obstacle or wall in the mask's bottom row blocks the cells 0.75-0.95 m ahead in those columns
   for the current view.
+- ``Ground`` (session 35): each view read as if the floor lay as far below the camera as the ground the target
+  stands on (``TargetGround``, from its box); within 0.25 m of the level 1.0 m, the shipped reading.
 
 The rules, each written before the runs it judged: held-out only for a candidate with dev FlexibleRoom
 (``--seed 7600000``, 40) >= 36 and dev unseen (``--episodes 10 --seed 7300000``) >= 51 of 90, K (the most
 FlexibleRoom among those with dev unseen >= 51) being the first rule's fallback; ship one only with held-out
 ``main`` FlexibleRoom >= 17 of 20, pooled held-out unseen >= 204 of 360 and a pooled sign test against
-``hievt-search-progress`` p < 0.05. K reached held-out and failed the first: 12 of 20.
+``hievt-search-progress`` p < 0.05. K reached held-out and failed the first: 12 of 20. ``Ground``'s (session 35):
+held-out only with dev unseen >= 55 of 90; it kept 51, as the shipped chase, and 40 of 90 on the second dev set
+(``--seed 7800000``), as the shipped chase (docs/agap.md, "The map read at the target's ground").
 """
 
 from __future__ import annotations
 
 import math
+import statistics
+from collections import deque
 
 import numpy as np
 
-from uc_evt_bench.geometry import bbox_to_polar
+from uc_evt_bench.geometry import CAMERA_HEIGHT_M, FOCAL, PERSON_HEIGHT_M, bbox_to_polar
 from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.mapchase import MapChase
 from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap, shifted_cells
@@ -201,3 +207,60 @@ class NoPhantomChase(MapChase):
 
 
 SnapNoPhantom = _agent(lambda r: NoPhantomChase(planner=SnappingPathPlanner))
+
+
+class TargetGround:
+    """How far the camera stands above the ground the target walks on, from its box (session 35).
+
+    A whole box's height gives the target's distance (taking it as 1.75 m tall; people are 1.62-1.85 m), and at
+    that distance its bottom row lies the camera's height above the target's ground below the horizon, so that
+    height is ``1.75 m · (bottom - 0.5) / box height``. A reading is taken only from a box whose feet show (the
+    row just below it, across its columns, is floor: legs hidden by a low obstacle read the target higher) and
+    that puts the target within 6 m (farther, a pixel moves it by decimetres); the median of the last 10. Within
+    0.25 m of the level 1.0 m (the step a base climbs) it says 1.0 m, so level scenes read as before.
+    """
+
+    READINGS, MAX_DEPTH_M, LEVEL_WITHIN_M = 10, 6.0, 0.25
+    LOWEST_M, HIGHEST_M = 0.3, 4.0
+
+    def __init__(self):
+        self.readings = deque(maxlen=self.READINGS)
+
+    def reset(self) -> None:
+        self.readings.clear()
+
+    def update(self, mask: np.ndarray, whole_box) -> float:
+        """The camera's height above the target's ground [m], after this view's box (None: no whole box)."""
+        if whole_box is not None and self._feet_show(mask, whole_box):
+            _cx, cy, _w, h = whole_box
+            self.readings.append(PERSON_HEIGHT_M * (cy + h / 2 - 0.5) / h)
+        if not self.readings:
+            return CAMERA_HEIGHT_M
+        height = min(max(statistics.median(self.readings), self.LOWEST_M), self.HIGHEST_M)
+        return height if abs(height - CAMERA_HEIGHT_M) > self.LEVEL_WITHIN_M else CAMERA_HEIGHT_M
+
+    def _feet_show(self, mask: np.ndarray, box) -> bool:
+        size = mask.shape[0]
+        cx, cy, w, h = box
+        below = int(round((cy + h / 2) * size))
+        left, right = int(round((cx - w / 2) * size)), int(round((cx + w / 2) * size))
+        return below < size and not mask[below, left:right].any() and FOCAL * PERSON_HEIGHT_M / h <= self.MAX_DEPTH_M
+
+
+class GroundChase(MapChase):
+    """The chase whose map reads each view at the target's ground."""
+
+    def __init__(self):
+        self.ground = TargetGround()  # before MapChase.__init__, which resets
+        super().__init__()
+
+    def reset(self) -> None:
+        super().reset()
+        self.ground.reset()
+
+    def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
+        self.map.camera_height_m = self.ground.update(mask, None if box is None or self._cut(box) else box)
+        return super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
+
+
+Ground = _agent(lambda r: GroundChase())

@@ -80,3 +80,35 @@ def test_the_band_snapping_planner_leaves_an_end_the_map_blocks_where_it_is():
     assert planner.free_end((17, 10)) == (16, 10)  # 0.3 m from the wall: in the band, snapped as before
     assert planner.free_end((20, 10)) == (20, 10)  # on the wall itself: left, so no path from there
     assert planner.plan((2.05, 1.05), (2.55, 1.05)) is None
+
+
+def _target(bottom_px: int, height_px: int) -> np.ndarray:
+    """A target straight ahead on a 64-pixel view, its box rows [bottom - height, bottom)."""
+    view = np.zeros((64, 64, 3), np.uint8)
+    view[bottom_px - height_px:bottom_px, 30:34] = 255
+    return view
+
+
+def test_the_target_s_box_says_how_far_its_ground_lies_below_the_camera():
+    ground = variants.TargetGround()
+    low = _target(50, 14)  # 14 px tall: 0.5 · 1.75 · 64 / 14 = 4.0 m away; its feet 18 px below the horizon
+    assert ground.update(low, target_box(low)) == pytest.approx(1.75 * 18 / 14)  # 2.25 m: 1.25 m below the base
+    level = _target(41, 14)  # 1.75 · 9 / 14 = 1.125 m, within 0.25 m of the level 1.0 m
+    assert ground.update(level, target_box(level)) == pytest.approx(1.75 * 13.5 / 14)  # the median of the two
+    ground.update(level, target_box(level))
+    assert ground.update(None, None) == 1.0  # the median of 2.25 and two 1.125: 1.125, level
+    ground.reset()
+    hidden_feet = low.copy()
+    hidden_feet[50:56, 20:45] = categories.PALETTE[categories.OBSTACLE]  # a low obstacle right below the box
+    far = _target(40, 4)  # 14 m away
+    assert ground.update(hidden_feet, target_box(hidden_feet)) == 1.0
+    assert ground.update(far, target_box(far)) == 1.0 and not ground.readings
+
+
+def test_the_ground_chase_reads_its_view_at_the_target_s_ground():
+    chase, view = variants.GroundChase(), _target(50, 14)
+    view[30:56, 0:20] = categories.PALETTE[categories.WALL]  # a wall on the left, its foot in row 55
+    chase.action_for(view, target_box(view), 300.0, 0.0)
+    assert chase.map.camera_height_m == pytest.approx(2.25)
+    chase.reset()
+    assert chase.map.camera_height_m == 1.0 and not chase.ground.readings
