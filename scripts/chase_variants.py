@@ -12,6 +12,8 @@
 - ``Walked`` (T) / ``BearingKeepWalked``: cells within 0.5 m of where the target was seen standing are free.
 - ``Near`` (N): an obstacle or wall in the mask's bottom row blocks the cells 0.75-0.95 m ahead in those columns
   for the current view.
+- ``SmallDetour`` (session 35): while the target's box is whole, a way round that keeps within 1.0 m of the
+  straight line to it (a small obstacle the base slides past, as FlexibleRoom's furniture) is left to the policy.
 - ``Ground`` (session 35): each view read as if the floor lay as far below the camera as the ground the target
   stands on (``TargetGround``, from its box); within 0.25 m of the level 1.0 m, the shipped reading.
 
@@ -22,6 +24,8 @@ FlexibleRoom among those with dev unseen >= 51) being the first rule's fallback;
 ``hievt-search-progress`` p < 0.05. K reached held-out and failed the first: 12 of 20. ``Ground``'s (session 35):
 held-out only with dev unseen >= 55 of 90; it kept 51, as the shipped chase, and 40 of 90 on the second dev set
 (``--seed 7800000``), as the shipped chase (docs/agap.md, "The map read at the target's ground").
+``SmallDetour``'s: held-out only with both dev sets' FlexibleRoom >= 66 of 80 and unseen >= 89 of 180; it kept 68
+and 84 (docs/agap.md, "A small way round left to the policy").
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.mapchase import MapChase
 from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap, shifted_cells
 from uc_evt_bench.hievt.search import SearchReflexes, turn_command_deg
+from uc_evt_bench.planned_oracle import segment_distance
 from uc_evt_bench.world.navigation import SnappingPathPlanner
 
 
@@ -207,6 +212,28 @@ class NoPhantomChase(MapChase):
 
 
 SnapNoPhantom = _agent(lambda r: NoPhantomChase(planner=SnappingPathPlanner))
+
+
+class SmallDetourChase(MapChase):
+    """While the target's box is whole and the oracle is not backing out, a way round whose every waypoint lies
+    within ``SMALL_DETOUR_M`` of the straight line to the target is the policy's: the oracle's path and stall watch
+    are dropped for the step."""
+
+    SMALL_DETOUR_M = 1.0
+
+    def action_for(self, mask, box, goal_rho_cm, goal_theta_deg):
+        action = super().action_for(mask, box, goal_rho_cm, goal_theta_deg)
+        oracle = self.oracle
+        if action is None or self.box_polar is None or oracle.backing or not oracle.path:
+            return action
+        here = (self.map.x, self.map.y)
+        if max(segment_distance(p, here, self.target_xy) for p in oracle.path) >= self.SMALL_DETOUR_M:
+            return action
+        oracle.path, oracle.last_xy, oracle.chasing = [], None, False
+        return None
+
+
+SmallDetour = _agent(lambda r: SmallDetourChase())
 
 
 class TargetGround:

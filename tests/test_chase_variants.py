@@ -82,6 +82,16 @@ def test_the_band_snapping_planner_leaves_an_end_the_map_blocks_where_it_is():
     assert planner.plan((2.05, 1.05), (2.55, 1.05)) is None
 
 
+def test_the_small_detour_variant_leaves_a_way_round_within_1_m_of_the_straight_line_to_the_policy():
+    narrow = _behind_a_low_wall(12)  # the wall 1.0 m wide, 1.31 m ahead: the way round keeps within 0.85 m
+    wide = narrow.copy()
+    wide[50:57, 10:54] = categories.PALETTE[categories.WALL]  # 1.8 m wide: its way round passes 1.35 m off
+    chase = variants.SmallDetourChase()
+    assert _second_view_action(chase, narrow) is None and not chase.oracle.chasing and not chase.oracle.path
+    assert _second_view_action(variants.MapChase(), narrow) is not None
+    assert _second_view_action(variants.SmallDetourChase(), wide) is not None
+
+
 def _target(bottom_px: int, height_px: int) -> np.ndarray:
     """A target straight ahead on a 64-pixel view, its box rows [bottom - height, bottom)."""
     view = np.zeros((64, 64, 3), np.uint8)

@@ -188,7 +188,7 @@ class PlannedOracle:
         legs = _legs(start, path)
         near = [(q.walker.x, q.walker.y) for q in self.world.people[1:]
                 if math.dist((q.walker.x, q.walker.y), start) < self.PEOPLE_NEAR_M]
-        return [xy for xy in near if any(_segment_distance(xy, a, b) < reach for a, b in legs)]
+        return [xy for xy in near if any(segment_distance(xy, a, b) < reach for a, b in legs)]
 
     def _planner_now(self, people) -> PathPlanner:
         """The static map's planner, or one that also keeps clear of where the cars and ``people`` stand now."""
@@ -215,7 +215,7 @@ class PlannedAtTaskDistance(PlannedOracle):
     FOLLOW_WITHIN_CM = None
 
 
-def _segment_distance(p, a, b) -> float:
+def segment_distance(p, a, b) -> float:
     """Distance from point ``p`` to the segment ``a``-``b``."""
     ax, ay = b[0] - a[0], b[1] - a[1]
     k = max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / (ax * ax + ay * ay or 1.0)))

@@ -186,7 +186,7 @@ def _hidden_ahead(a, b):
 
 
 def _segment_to_path(p, start, path):
-    return [planned_oracle._segment_distance(p, u, v) for u, v in planned_oracle._legs(start, path)]
+    return [planned_oracle.segment_distance(p, u, v) for u, v in planned_oracle._legs(start, path)]
 
 
 def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
@@ -200,15 +200,15 @@ def test_round_an_obstacle_it_walks_in_the_targets_footsteps(supermarket):
     grid = world.scene.grid
     # The latest footprint a straight walk reaches is m or one beyond it, on the leg m -> b; every third is kept.
     first = oracle.path[0]
-    assert planned_oracle._segment_distance(first, m, b) < 0.15
+    assert planned_oracle.segment_distance(first, m, b) < 0.15
     assert oracle.planner.line_is_walkable(grid.cell(*a), grid.cell(*first))
     assert oracle.path[-1] == b and len(oracle.path) <= len(footprints) // 3 + 2
-    assert all(planned_oracle._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert all(planned_oracle.segment_distance(p, m, b) < 0.15 for p in oracle.path)
     assert action[0] > 0.0  # on its way (facing m, the first footprint is nearly straight ahead)
     # Stuck a moment ago (strict), it takes the planned way instead: none of it runs along m -> b.
     oracle.path, oracle.strict = [], 10
     oracle.act(None, info)
-    assert not all(planned_oracle._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert not all(planned_oracle.segment_distance(p, m, b) < 0.15 for p in oracle.path)
 
 
 def test_footsteps_through_a_person_are_not_taken(supermarket):
@@ -221,7 +221,7 @@ def test_footsteps_through_a_person_are_not_taken(supermarket):
     _place(world, a, 0.0, b)
     oracle.trail, oracle.path = deque(footprints, maxlen=oracle.TRAIL_STEPS), []
     oracle.act(None, info)
-    assert oracle.path and not all(planned_oracle._segment_distance(p, m, b) < 0.15 for p in oracle.path)
+    assert oracle.path and not all(planned_oracle.segment_distance(p, m, b) < 0.15 for p in oracle.path)
 
 
 def test_footsteps_that_loop_too_far_round_give_way_to_the_planned_path(supermarket):
