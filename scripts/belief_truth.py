@@ -17,6 +17,9 @@ for the runner (privileged: reported, never ranked):
   pixels showing), where the others tell it whether the mask shows target pixels; ``TruthWorld``: and the other
   people and the cars where they stand, laid into the map's frame for its oracle (the belief world has none of
   them but the current view's vehicles, standing).
+- ``TruthTargetHidden`` / ``TruthTargetSeen`` (session 35): the true target only while its box is absent (in
+  place of the carry) / only while some of its box shows (carried on from there once hidden); dev unseen 55 and
+  55 of 90, ``TruthTarget`` 56.
 - ``TruthSeen``: the true obstacles only in the cells the masks hold evidence on (a foot or a free sight line not
   yet faded), the rest free as the belief map has them: what a map that read what it saw without error would give.
 - ``NoFalse`` / ``NoMissed``: the belief map less its false obstacles / plus the true ones it has evidence on and
@@ -214,6 +217,25 @@ class TruthChase(MapChase):
         self.seen.append((self.step, self.target_xy))
 
 
+class HiddenTruthChase(TruthChase):
+    """The masks' target while its box shows; the true one while it does not, in place of the carry (session 35)."""
+
+    def _carry_on(self) -> None:
+        self.hidden_steps += 1
+        self._truth()
+
+
+class SeenTruthChase(TruthChase):
+    """The true target while any of its box shows (cut or whole), carried on from there as the masks' is once
+    hidden (session 35)."""
+
+    def _cut(self, box) -> bool:
+        return True  # no box is read: the oracle's distance and bearing come from target_xy
+
+    def _record(self) -> None:
+        self._truth()
+
+
 class EveryStepChase(TruthChase):
     """``TruthChase`` whose oracle acts on every step once the target has been seen, as the privileged hand-over's
     does (its path, stall watch and PID carried through the clear steps), its action taken only while blocked."""
@@ -300,6 +322,8 @@ TruthEverythingSnap = _privileged(lambda: TruthChase(TruthPoseGridMap(), truth_t
 TruthPoseGridSnap = _privileged(lambda: TruthChase(TruthPoseGridMap(), planner=SnappingPathPlanner))
 TruthPoseSnap = _privileged(lambda: TruthChase(TruthPoseMap(), planner=SnappingPathPlanner))
 TruthBothSnap = _privileged(lambda: TruthChase(TruthGridMap(), truth_target=True, planner=SnappingPathPlanner))
+TruthTargetHidden = _privileged(HiddenTruthChase)
+TruthTargetSeen = _privileged(SeenTruthChase)
 TrueOracle = _privileged(TrueOracleChase)
 TrueOracleWhenBlocked = _privileged(TrueOracleWhenBlockedChase)
 NoFalse = _privileged(lambda: TruthChase(NoFalseMap()))

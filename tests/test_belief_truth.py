@@ -57,6 +57,26 @@ def test_the_truth_target_chase_puts_the_target_where_it_stands():
     assert chase._cut((0.5, 0.5, 0.1, 0.3))  # no box is read
 
 
+def test_the_split_truth_target_chases_know_the_target_only_while_hidden_or_only_while_seen():
+    hidden = belief_truth.HiddenTruthChase()
+    hidden.bind(_world())
+    hidden.step, hidden.box_polar = 1, (200.0, 0.0)  # the box puts it 2 m ahead
+    hidden._record()
+    assert np.allclose(hidden.target_xy, (17.0, 15.0)) and not hidden._cut((0.5, 0.5, 0.1, 0.3))
+    hidden._carry_on()  # hidden: the truth, 3 m ahead
+    assert np.allclose(hidden.target_xy, (18.0, 15.0))
+    seen = belief_truth.SeenTruthChase()
+    seen.bind(_world())
+    for step in range(1, 11):  # seen for 1 s walking 0.1 m a step to the true tracker's right (the map's -y)
+        seen.step = step
+        seen.world.target.walker.x = 2.0 + 0.1 * step
+        seen._record()
+    assert np.allclose(seen.target_xy, (18.0, 14.0)) and seen._cut((0.5, 0.5, 0.1, 0.3))
+    seen.step = 11
+    seen._carry_on()  # hidden: carried on at the velocity seen, 0.1 m a step
+    assert np.allclose(seen.target_xy, (18.0, 13.9))
+
+
 def test_false_obstacles_counts_each_blocked_cell_once_per_step():
     # 20 steps of a real ParkingLot episode: every band is counted, its wrong cells among its blocked ones
     counts = belief_truth.false_obstacles("ParkingLot", 1, 7300000, (("max_steps", 20),))
