@@ -120,5 +120,8 @@ def test_the_ground_chase_reads_its_view_at_the_target_s_ground():
     view[30:56, 0:20] = categories.PALETTE[categories.WALL]  # a wall on the left, its foot in row 55
     chase.action_for(view, target_box(view), 300.0, 0.0)
     assert chase.map.camera_height_m == pytest.approx(2.25)
+    # column 10 looks 0.672 m to the left per metre ahead: the foot 3.114 m ahead, 2.092 m left, at map cell
+    # (181, 170), where the level reading would put it 1.412 m ahead, 0.949 m left: (164, 159)
+    assert chase.map.score[181, 170] == 4 and chase.map.score[164, 159] == 0
     chase.reset()
     assert chase.map.camera_height_m == 1.0 and not chase.ground.readings
