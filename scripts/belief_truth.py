@@ -220,20 +220,20 @@ class TruthChase(MapChase):
 class HiddenTruthChase(TruthChase):
     """The masks' target while its box shows; the true one while it does not, in place of the carry (session 35)."""
 
-    def _carry_on(self) -> None:
-        self.hidden_steps += 1
-        self._truth()
+    _cut, _record = MapChase._cut, MapChase._record  # the box read as the masks' chase reads it
+
+    def __init__(self):
+        super().__init__(truth_target=True)
 
 
 class SeenTruthChase(TruthChase):
     """The true target while any of its box shows (cut or whole), carried on from there as the masks' is once
     hidden (session 35)."""
 
-    def _cut(self, box) -> bool:
-        return True  # no box is read: the oracle's distance and bearing come from target_xy
+    _carry_on = MapChase._carry_on
 
-    def _record(self) -> None:
-        self._truth()
+    def __init__(self):
+        super().__init__(truth_target=True)
 
 
 class EveryStepChase(TruthChase):
