@@ -16,6 +16,9 @@
   straight line to it (a small obstacle the base slides past, as FlexibleRoom's furniture) is left to the policy.
 - ``Ground`` (session 35): each view read as if the floor lay as far below the camera as the ground the target
   stands on (``TargetGround``, from its box); within 0.25 m of the level 1.0 m, the shipped reading.
+- ``TallBlock`` (session 36): the corridor watch counts only structure taller than the 1.0 m camera
+  (``tall_structure_on_walk``: its run up the mask's column passes the horizon), which can hide the whole target;
+  FlexibleRoom's furniture (at most 0.9 m) hides legs, not heads, and is left to the policy.
 
 The rules, each written before the runs it judged: held-out only for a candidate with dev FlexibleRoom
 (``--seed 7600000``, 40) >= 36 and dev unseen (``--episodes 10 --seed 7300000``) >= 51 of 90, K (the most
@@ -38,6 +41,8 @@ import numpy as np
 
 from uc_evt_bench.geometry import CAMERA_HEIGHT_M, FOCAL, PERSON_HEIGHT_M, bbox_to_polar
 from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
+from uc_evt_bench.hievt.blocked import IS_STRUCTURE
+from uc_evt_bench.hievt.corridor import BlockedWalkWatch, corridor_spans
 from uc_evt_bench.hievt.mapchase import MapChase
 from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap, shifted_cells
 from uc_evt_bench.hievt.search import SearchReflexes, turn_command_deg
@@ -291,3 +296,38 @@ class GroundChase(MapChase):
 
 
 Ground = _agent(lambda r: GroundChase())
+
+
+def tall_structure_on_walk(mask: np.ndarray, box) -> bool:
+    """Whether structure on the straight walk to the target seen in ``box`` rises above the horizon: some structure
+    pixel of the corridor heads an unbroken run of its own category up its column past the horizon row, so the thing
+    is taller than the 1.0 m camera and can hide the whole target. FlexibleRoom's furniture (at most 0.9 m) never
+    does: over it the tracker sees the target's head."""
+    code, size = mask[..., 1], mask.shape[0]
+    above = int(np.ceil(size / 2 - 0.5))  # rows whose centre lies above the horizon: 0 .. above-1
+    for r, a, b in corridor_spans(size, box):
+        for c in np.flatnonzero(IS_STRUCTURE[code[r, a:b]]) + a:
+            column = code[:r + 1, c]
+            breaks = np.flatnonzero(column != column[r])  # the run from row r up ends below the last break
+            if (breaks[-1] + 1 if breaks.size else 0) < above:
+                return True
+    return False
+
+
+class TallBlockWatch(BlockedWalkWatch):
+    """The corridor watch that counts only structure taller than the camera (``tall_structure_on_walk``)."""
+
+    def view_blocked(self, mask, box) -> bool:
+        return tall_structure_on_walk(mask, box)
+
+
+class TallBlockChase(MapChase):
+    """The chase that goes round only what could hide the whole target; over lower things the policy and the
+    other reflexes keep a target they see."""
+
+    def __init__(self):
+        super().__init__()
+        self.watch = TallBlockWatch()
+
+
+TallBlock = _agent(lambda r: TallBlockChase())  # session 36

@@ -125,3 +125,32 @@ def test_the_ground_chase_reads_its_view_at_the_target_s_ground():
     assert chase.map.score[181, 170] == 4 and chase.map.score[164, 159] == 0
     chase.reset()
     assert chase.map.camera_height_m == 1.0 and not chase.ground.readings
+
+
+def _beside_a_wall(top_row: int, colour=categories.PALETTE[categories.WALL]) -> np.ndarray:
+    """``_behind_a_low_wall`` with a wall to the left of the target whose top is at ``top_row``: at row 50 (1.73 m
+    ahead) the corridor spans columns 26-37, so columns 20-29 of it stand on the straight walk."""
+    view = _behind_a_low_wall(12)
+    view[top_row:57, 20:30] = colour
+    return view
+
+
+def test_structure_on_the_straight_walk_is_tall_only_where_its_run_passes_the_horizon():
+    tall = variants.tall_structure_on_walk
+    assert not tall(_behind_a_low_wall(12), target_box(_behind_a_low_wall(12)))  # the wall's top at row 50
+    low, tall_view = _beside_a_wall(32), _beside_a_wall(31)  # row 31's centre, 31.5 / 64, lies above the horizon
+    assert not tall(low, target_box(low)) and tall(tall_view, target_box(tall_view))
+    broken = _beside_a_wall(31)
+    broken[40, 20:30] = categories.PALETTE[categories.OBSTACLE]  # a lower thing in front of a taller one
+    assert not tall(broken, target_box(broken))
+    floating = _behind_a_low_wall(12)
+    floating[20:40, 20:30] = categories.PALETTE[categories.WALL]  # tall, but behind floor: not on the walk
+    assert not tall(floating, target_box(floating))
+
+
+def test_the_tall_block_variant_goes_round_only_what_rises_above_the_camera():
+    low, tall_view = _behind_a_low_wall(12), _beside_a_wall(31)
+    chase = variants.TallBlockChase()
+    assert _second_view_action(chase, low) is None and not chase.watch.blocked
+    assert _second_view_action(variants.MapChase(), low) is not None  # the shipped chase goes round it
+    assert _second_view_action(variants.TallBlockChase(), tall_view) is not None

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from uc_evt_bench.hievt.corridor import BlockedWalkWatch, straight_walk_blocked
+from uc_evt_bench.hievt.corridor import BlockedWalkWatch, corridor_spans, straight_walk_blocked
 from uc_evt_bench.world import categories
 
 OBSTACLE = categories.PALETTE[categories.OBSTACLE]
@@ -38,6 +38,13 @@ def test_the_corridor_follows_the_line_to_a_target_off_centre():
     assert not straight_walk_blocked(_mask((63, 37)), right) and not straight_walk_blocked(_mask((63, 58)), right)
     assert not straight_walk_blocked(_mask((63, 30)), right)
     assert straight_walk_blocked(_mask((63, 30)), AHEAD)
+
+
+def test_the_corridor_runs_from_the_row_below_the_feet_to_the_image_s_bottom():
+    spans = corridor_spans(64, AHEAD)
+    assert [r for r, _a, _b in spans] == list(range(49, 64))  # the feet's row 0.75 * 64 = 48 is theirs
+    assert (55, 24, 40) in spans  # row 55: columns 24-39, as above
+    assert corridor_spans(64, (0.5, 0.3, 0.1, 0.3)) == []  # feet above the horizon
 
 
 def test_walls_count_people_do_not_and_feet_above_the_horizon_block_nothing():

@@ -24,14 +24,14 @@ from uc_evt_bench.hievt.blocked import IS_STRUCTURE
 CORRIDOR_HALF_WIDTH_M = 0.30  # the base's radius
 
 
-def straight_walk_blocked(mask: np.ndarray, box) -> bool:
-    """Whether structure stands on the ground between the tracker and the feet of the target seen in ``box``
-    (normalised (cx, cy, w, h)); False when the feet are not below the horizon or the corridor has no pixel."""
-    size = mask.shape[0]
+def corridor_spans(size: int, box) -> list[tuple[int, int, int]]:
+    """(row, first column, column past the last) of the straight walk's corridor in a ``size``-pixel mask, from the
+    row below the feet of the target seen in ``box`` (normalised (cx, cy, w, h)) down; empty when the feet are not
+    below the horizon."""
     cx, cy, _w, h = box
     feet_row = cy + h / 2  # normalised, grows downward; the horizon is at 0.5 (the camera looks level)
     if feet_row <= 0.5:
-        return False
+        return []
     feet_depth = FOCAL * CAMERA_HEIGHT_M / (feet_row - 0.5)  # [m] along the optical axis
     feet_right = feet_depth * (cx - 0.5) / FOCAL  # [m], positive to the right
     rows = np.arange(min(size - 1, int(feet_row * size)) + 1, size)  # below the feet (their own row is theirs)
@@ -41,8 +41,14 @@ def straight_walk_blocked(mask: np.ndarray, box) -> bool:
     right = feet_right * depth / feet_depth  # the line to the feet, at each row's depth
     first = np.maximum(0, ((0.5 + FOCAL * (right - CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
     last = np.minimum(size, np.ceil((0.5 + FOCAL * (right + CORRIDOR_HALF_WIDTH_M) / depth) * size).astype(int))
+    return [(int(r), int(a), int(b)) for r, a, b in zip(rows, first, last) if b > a]
+
+
+def straight_walk_blocked(mask: np.ndarray, box) -> bool:
+    """Whether structure stands on the ground between the tracker and the feet of the target seen in ``box``
+    (normalised (cx, cy, w, h)); False when the feet are not below the horizon or the corridor has no pixel."""
     structure = IS_STRUCTURE[mask[..., 1]]
-    return any(structure[r, a:b].any() for r, a, b in zip(rows, first, last) if b > a)
+    return any(structure[r, a:b].any() for r, a, b in corridor_spans(mask.shape[0], box))
 
 
 class BlockedWalkWatch:
@@ -59,7 +65,7 @@ class BlockedWalkWatch:
 
     def update(self, mask: np.ndarray, box) -> bool:
         if box is not None:
-            seen_blocked = straight_walk_blocked(mask, box)
+            seen_blocked = self.view_blocked(mask, box)
             self.blocked_views = self.blocked_views + 1 if seen_blocked else 0
             self.clear_views = 0 if seen_blocked else self.clear_views + 1
             if self.blocked_views >= self.CONFIRM:
@@ -67,3 +73,7 @@ class BlockedWalkWatch:
             if self.clear_views >= self.CLEAR:
                 self.blocked = False
         return self.blocked
+
+    def view_blocked(self, mask: np.ndarray, box) -> bool:
+        """Whether this one view, with the target seen in ``box``, shows the straight walk blocked."""
+        return straight_walk_blocked(mask, box)
