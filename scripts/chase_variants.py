@@ -28,7 +28,9 @@ FlexibleRoom among those with dev unseen >= 51) being the first rule's fallback;
 held-out only with dev unseen >= 55 of 90; it kept 51, as the shipped chase, and 40 of 90 on the second dev set
 (``--seed 7800000``), as the shipped chase (docs/agap.md, "The map read at the target's ground").
 ``SmallDetour``'s: held-out only with both dev sets' FlexibleRoom >= 66 of 80 and unseen >= 89 of 180; it kept 68
-and 84 (docs/agap.md, "A small way round left to the policy").
+and 84 (docs/agap.md, "A small way round left to the policy"). ``TallBlock``'s (session 36): held-out only with both
+dev sets' FlexibleRoom >= 72 of 80 and unseen >= 89 of 180; it kept 68 and 86 (docs/agap.md, "Going round only what
+is taller than the camera").
 """
 
 from __future__ import annotations
