@@ -11,6 +11,7 @@ import traceback
 from pathlib import Path
 
 from uc_evt_bench.interrupts import Terminated, exit_code, sigterm_as_interrupt
+from uc_evt_bench.leaderboard import paper
 from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.executors import EXECUTORS, WorkerCrashed
@@ -77,7 +78,7 @@ def _main(args: argparse.Namespace) -> int:
               f"{args.out}; rerun the same command to resume.", file=sys.stderr)
         return exit_code(e)
     if not args.quiet:
-        print(format_table(doc))
+        print(format_table(doc, paper.load()))
     print(f"results: {args.out}", file=sys.stderr)
     return 0
 

@@ -17,7 +17,6 @@ def board(tmp_path_factory) -> Path:
     make_submission(root / "bbox-pid", "bbox-pid", traces=True)
     make_submission(root / "random", "random", protocols=("main",))
     make_submission(root / "state-pid", "state-pid", protocols=("speed",))
-    shutil.copy(REPO / "leaderboard" / "paper_tables.json", root / "paper_tables.json")
     return root
 
 

@@ -3,6 +3,7 @@
 import json
 
 from board_support import REPO
+from uc_evt_bench.leaderboard import paper as paper_tables
 from uc_evt_bench.leaderboard.tables import Entry, csv_text, fmt, paper_cell, ranked, ranking_keys
 
 
@@ -43,7 +44,7 @@ def test_csv_has_a_row_per_cell_and_pooled_figure():
 
 
 def test_paper_tables_hold_tables_1_to_3():
-    paper = json.loads((REPO / "leaderboard" / "paper_tables.json").read_text())
+    paper = json.loads((REPO / "envs_assets" / "paper_tables.json").read_text())
     t1, t2, t3 = paper["tables"]
     assert (t1["id"], t2["id"], t3["id"]) == ("tab:main", "tab:speed_comparison", "tab:ablation")
     assert "UnrealCV" in paper["note"] and "not comparable" in paper["note"]
@@ -52,6 +53,22 @@ def test_paper_tables_hold_tables_1_to_3():
     assert t2["rows"][0]["cells"] == ["154/365/0.50", "-5/330/0.44", "-23/125/0.02"]
     assert t3["rows"][-1]["cells"][-1] == "274/496/0.98"
     assert all(len(r["cells"]) == len(t["columns"]) for t in paper["tables"] for r in t["rows"])
+
+
+def test_the_paper_s_cell_for_an_agent_here_that_re_implements_its_row():
+    paper, fr = paper_tables.load(), "UCEVT-FlexibleRoom-v0"
+    assert paper_tables.cell(paper, "hievt", "UCEVT-RoofCity-v0", "default") == "86/400/0.58"  # Table 1
+    assert paper_tables.cell(paper, "bbox-pid", fr, "speed=2.0") == "-23/125/0.02"  # Table 2, first row
+    assert paper_tables.cell(paper, "ensembled-rl", fr, "speed=0.5") == "183/330/0.36"  # Table 2's "Ensembled Policy"
+    assert paper_tables.cell(paper, "hievt", fr, "switches=4") == "274/496/0.98"  # Table 3's full method
+    assert paper_tables.cell(paper, "hievt-search", fr, "default") is None  # not in the paper
+    assert paper_tables.cell(paper, "hievt", "UCEVT-Suburb-v0", "speed=2.0") is None  # Table 2 is FlexibleRoom's
+
+
+def test_a_board_folder_s_own_paper_tables_come_before_the_package_s(tmp_path):
+    assert paper_tables.load(tmp_path) == paper_tables.load()  # none of its own: the package's
+    (tmp_path / "paper_tables.json").write_text(json.dumps({"tables": [], "note": "a fork's own"}))
+    assert paper_tables.load(tmp_path)["note"] == "a fork's own"
 
 
 def test_column_titles():

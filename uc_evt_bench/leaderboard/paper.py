@@ -1,16 +1,56 @@
-"""The paper's own Tables 1-3 (``leaderboard/paper_tables.json``) as a Markdown reference section, kept apart."""
+"""The paper's own Tables 1-3 (``envs_assets/paper_tables.json``): a Markdown reference section for the leaderboard,
+kept apart from its tables, and the paper's cell for an agent here that re-implements one of its rows."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+from uc_evt_bench.assets import ASSETS
+
 PAPER_FILE = "paper_tables.json"
 
+# The paper's row for each agent here that re-implements it, by registered name. Table 3's full method is the one
+# with GPT-4o as its aligner; `hievt`'s aligner is an offline one (docs/aligner.md).
+METHODS = {
+    "tab:main": {"bbox-pid": "Bbox-based PID", "ensembled-rl": "Ensembled RL", "vla": "OpenVLA", "vlm": "GPT-4o",
+                 "hievt": "Ours (HIEVT)"},
+    "tab:speed_comparison": {"bbox-pid": "Bbox-based PID", "ensembled-rl": "Ensembled Policy", "vla": "OpenVLA",
+                             "vlm": "GPT-4o", "hievt": "Ours (HIEVT)"},
+    "tab:ablation": {"hievt-vector-goal": "w/o spatial goal (Vector)",
+                     "hievt-no-reward-regression": "w/o reward regression",
+                     "hievt-polar-reward": "w/o IoU-based reward", "hievt": "Ours (GPT-4o)"},
+}
+TRAINING_SCENE = "UCEVT-FlexibleRoom-v0"  # Tables 2 and 3 are measured there
 
-def load(folder: Path) -> dict | None:
-    path = Path(folder) / PAPER_FILE
+
+def load(folder: Path | None = None) -> dict | None:
+    """The paper's tables: ``folder``'s own copy where it has one (a board may carry its own), else the package's."""
+    path = Path(folder) / PAPER_FILE if folder is not None else None
+    path = path if path is not None and path.exists() else ASSETS / PAPER_FILE
     return json.loads(path.read_text()) if path.exists() else None
+
+
+def cell(paper: dict, agent: str, env_id: str, label: str) -> str | None:
+    """The paper's AR/EL/SR cell for ``agent`` (a registered name) in the runner's condition (``env_id``, ``label``:
+    "default", "speed=2.0", "switches=1"), or None where the paper has no such row or column."""
+    if label == "default":
+        table, column = "tab:main", env_id.removeprefix("UCEVT-").removesuffix("-v0")
+    elif env_id != TRAINING_SCENE:
+        return None
+    elif label.startswith("speed="):
+        table, column = "tab:speed_comparison", f"{float(label.split('=', 1)[1]):.1f} m/s"
+    elif label.startswith("switches="):
+        n = int(label.split("=", 1)[1])
+        table, column = "tab:ablation", f"{n} switch" + ("es" if n != 1 else "")
+    else:
+        return None
+    method = METHODS[table].get(agent)
+    found = next((t for t in paper["tables"] if t["id"] == table), None)
+    if method is None or found is None or column not in found["columns"]:
+        return None
+    row = next((r for r in found["rows"] if r["method"] == method), None)
+    return None if row is None else row["cells"][found["columns"].index(column)]
 
 
 def markdown(paper: dict) -> str:

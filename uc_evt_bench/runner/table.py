@@ -2,25 +2,38 @@
 
 from __future__ import annotations
 
+from uc_evt_bench.leaderboard import paper
+
 
 def _cell(agg: dict, name: str, digits: int) -> str:
     lo, hi = agg[f"{name}_ci"]
     return f"{agg[name]:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def format_table(doc: dict) -> str:
-    """A plain-text table of the document's aggregates, with 95 % bootstrap intervals in brackets."""
+def format_table(doc: dict, paper_tables: dict | None = None) -> str:
+    """A plain-text table of the document's aggregates, with 95 % bootstrap intervals in brackets, each cell also as
+    AR/EL/SR the way the paper prints them, and beside it the paper's own cell where ``paper_tables``
+    (``uc_evt_bench.leaderboard.paper.load()``) has a row for this agent."""
     agent = doc["agent"]
     title = f"{agent['spec']} ({agent['name']})" + ("  [privileged: reported, not ranked]" if agent["privileged"] else "")
-    head = ("scene", "condition", "n", "AR", "EL", "SR", "paper cell AR/EL/SR")
+    aggs = list(doc["aggregates"].values())
+    theirs = [None if paper_tables is None else paper.cell(paper_tables, agent["spec"], agg["env_id"], agg["condition"])
+              for agg in aggs]
+    shown = any(c is not None for c in theirs)
+    head = ("scene", "condition", "n", "AR", "EL", "SR", "AR/EL/SR") + (("paper (UnrealCV)",) if shown else ())
     rows = []
-    for agg in doc["aggregates"].values():
+    for agg, their in zip(aggs, theirs):
         rows.append((agg["env_id"], agg["condition"], str(agg["n"]), _cell(agg, "AR", 1), _cell(agg, "EL", 1),
-                     _cell(agg, "SR", 2), f"{agg['AR']:.0f}/{agg['EL']:.0f}/{agg['SR']:.2f}"))
+                     _cell(agg, "SR", 2), f"{agg['AR']:.0f}/{agg['EL']:.0f}/{agg['SR']:.2f}")
+                    + ((their or "–",) if shown else ()))
     widths = [max(len(r[k]) for r in (head, *rows)) for k in range(len(head))]
     line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
     done = "" if doc["complete"] else f"  (incomplete: {len(doc['episodes'])}/{doc['n_expected']} episodes)"
-    return "\n".join([title + done, line(head), line(tuple("-" * w for w in widths)), *map(line, rows)])
+    out = [title + done, line(head), line(tuple("-" * w for w in widths)), *map(line, rows)]
+    if shown:
+        out.append("paper (UnrealCV): the paper's own figure for this method, in its own scenes; a reference, not "
+                   "comparable cell for cell.")
+    return "\n".join(out)
 
 
 def markdown_table(docs: list[dict]) -> str:
