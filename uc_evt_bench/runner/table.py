@@ -10,6 +10,11 @@ def _cell(agg: dict, name: str, digits: int) -> str:
     return f"{agg[name]:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
+def _as_the_paper_prints(agg: dict) -> str:
+    """AR/EL/SR in one cell, as the paper's tables print them."""
+    return f"{agg['AR']:.0f}/{agg['EL']:.0f}/{agg['SR']:.2f}"
+
+
 def format_table(doc: dict, paper_tables: dict | None = None) -> str:
     """A plain-text table of the document's aggregates, with 95 % bootstrap intervals in brackets, each cell also as
     AR/EL/SR the way the paper prints them, and beside it the paper's own cell where ``paper_tables``
@@ -24,7 +29,7 @@ def format_table(doc: dict, paper_tables: dict | None = None) -> str:
     rows = []
     for agg, their in zip(aggs, theirs):
         rows.append((agg["env_id"], agg["condition"], str(agg["n"]), _cell(agg, "AR", 1), _cell(agg, "EL", 1),
-                     _cell(agg, "SR", 2), f"{agg['AR']:.0f}/{agg['EL']:.0f}/{agg['SR']:.2f}")
+                     _cell(agg, "SR", 2), _as_the_paper_prints(agg))
                     + ((their or "–",) if shown else ()))
     widths = [max(len(r[k]) for r in (head, *rows)) for k in range(len(head))]
     line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
@@ -43,8 +48,7 @@ def markdown_table(docs: list[dict]) -> str:
     lines = ["| agent | " + " | ".join(short) + " |", "|---" * (len(keys) + 1) + "|"]
     for doc in docs:
         name = doc["agent"]["spec"] + (" (privileged)" if doc["agent"]["privileged"] else "")
-        cells = [(lambda a: f"{a['AR']:.0f}/{a['EL']:.0f}/{a['SR']:.2f}")(doc["aggregates"][k])
-                 if k in doc["aggregates"] else "" for k in keys]
+        cells = [_as_the_paper_prints(doc["aggregates"][k]) if k in doc["aggregates"] else "" for k in keys]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
