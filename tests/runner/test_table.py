@@ -1,7 +1,7 @@
 """The run's closing table: this run's cells, and the paper's beside them for an agent whose row it has."""
 
 from uc_evt_bench.leaderboard import paper
-from uc_evt_bench.runner.table import format_table
+from uc_evt_bench.runner.table import format_table, markdown_table
 
 
 def _agg(env_id, condition, ar, el, sr):
@@ -28,3 +28,12 @@ def test_no_paper_column_for_an_agent_the_paper_has_no_row_for():
     table = format_table(_doc("hievt-search"), paper.load())
     assert "UnrealCV" not in table and table.splitlines()[3].split()[-1] == "255/429/0.70"
     assert "UnrealCV" not in format_table(_doc("hievt"))  # no tables given
+
+
+def test_the_markdown_table_has_a_row_per_file_and_leaves_a_cell_it_lacks_empty():
+    one = _doc("hievt")
+    other = {**_doc("bbox-pid"), "agent": {"spec": "bbox-pid", "name": "B", "privileged": True}}
+    del other["aggregates"]["UCEVT-Suburb-v0[speed=2.0]"]
+    assert markdown_table([one, other]).splitlines() == [
+        "| agent | FlexibleRoom[speed=2.0] | Suburb[speed=2.0] |", "|---|---|---|",
+        "| hievt | 255/429/0.70 | 100/200/0.50 |", "| bbox-pid (privileged) | 255/429/0.70 |  |"]
