@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from board_support import REPO
 from uc_evt_bench.leaderboard import paper as paper_tables
 from uc_evt_bench.leaderboard.tables import Entry, csv_text, fmt, paper_cell, ranked, ranking_keys
@@ -67,8 +69,21 @@ def test_the_paper_s_cell_for_an_agent_here_that_re_implements_its_row():
 
 def test_a_board_folder_s_own_paper_tables_come_before_the_package_s(tmp_path):
     assert paper_tables.load(tmp_path) == paper_tables.load()  # none of its own: the package's
-    (tmp_path / "paper_tables.json").write_text(json.dumps({"tables": [], "note": "a fork's own"}))
+    own = {"source": "s", "note": "a fork's own", "cell_format": "AR/EL/SR", "tables": []}
+    (tmp_path / "paper_tables.json").write_text(json.dumps(own))
     assert paper_tables.load(tmp_path)["note"] == "a fork's own"
+
+
+def test_a_paper_tables_file_without_what_the_tables_read_is_refused_with_what_was_expected(tmp_path):
+    table = {"id": "tab:main", "title": "t", "extra_column": None, "columns": ["Suburb", "RoofCity"],
+             "rows": [{"method": "Ours (HIEVT)", "cells": ["1/2/0.3"]}]}  # one cell short
+    (tmp_path / "paper_tables.json").write_text(json.dumps({"source": "s", "note": "n", "cell_format": "c",
+                                                            "tables": [table]}))
+    with pytest.raises(ValueError, match="each row of 'tab:main' with a \"method\" and one cell per column"):
+        paper_tables.load(tmp_path)
+    (tmp_path / "paper_tables.json").write_text(json.dumps({"tables": []}))
+    with pytest.raises(ValueError, match='expected an object with "source"'):
+        paper_tables.load(tmp_path)
 
 
 def test_column_titles():

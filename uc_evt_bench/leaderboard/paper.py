@@ -28,7 +28,22 @@ def load(folder: Path | None = None) -> dict | None:
     """The paper's tables: ``folder``'s own copy where it has one (a board may carry its own), else the package's."""
     path = Path(folder) / PAPER_FILE if folder is not None else None
     path = path if path is not None and path.exists() else ASSETS / PAPER_FILE
-    return json.loads(path.read_text()) if path.exists() else None
+    return _checked(json.loads(path.read_text()), path) if path.exists() else None
+
+
+def _checked(paper: dict, path: Path) -> dict:
+    """``paper``, if it has what the build and the run's table read; else a ValueError that says what is missing."""
+    def fail(what: str):
+        raise ValueError(f"{path}: expected {what} (as in the package's envs_assets/{PAPER_FILE})")
+
+    if not isinstance(paper, dict) or not all(k in paper for k in ("source", "note", "cell_format", "tables")):
+        fail('an object with "source", "note", "cell_format" and "tables"')
+    for table in paper["tables"]:
+        if not all(k in table for k in ("id", "title", "extra_column", "columns", "rows")):
+            fail('each table with "id", "title", "extra_column", "columns" and "rows"')
+        if any(len(row.get("cells", ())) != len(table["columns"]) or "method" not in row for row in table["rows"]):
+            fail(f'each row of {table["id"]!r} with a "method" and one cell per column')
+    return paper
 
 
 def cell(paper: dict, agent: str, env_id: str, label: str) -> str | None:
