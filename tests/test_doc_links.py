@@ -2,6 +2,7 @@
 of the file it points into (as GitHub makes heading anchors)."""
 
 import collections
+import functools
 import re
 import subprocess
 from pathlib import Path
@@ -29,6 +30,7 @@ def _prose(text: str) -> list[str]:
     return lines
 
 
+@functools.cache  # one read a file, however many links point into it
 def anchors(path: Path) -> set[str]:
     """The anchors of ``path``'s headings; a repeated one gets -1, -2, ... as on GitHub."""
     seen, out = collections.Counter(), set()
