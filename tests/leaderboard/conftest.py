@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from board_support import REPO, make_submission
+from board_support import make_submission
 
 
 @pytest.fixture(scope="session")
