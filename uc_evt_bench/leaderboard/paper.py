@@ -26,8 +26,8 @@ TRAINING_SCENE = "UCEVT-FlexibleRoom-v0"  # Tables 2 and 3 are measured there
 
 def load(folder: Path | None = None) -> dict | None:
     """The paper's tables: ``folder``'s own copy where it has one (a board may carry its own), else the package's."""
-    path = Path(folder) / PAPER_FILE if folder is not None else None
-    path = path if path is not None and path.exists() else ASSETS / PAPER_FILE
+    own = Path(folder) / PAPER_FILE if folder is not None else None
+    path = own if own is not None and own.exists() else ASSETS / PAPER_FILE
     return _checked(json.loads(path.read_text()), path) if path.exists() else None
 
 
