@@ -148,3 +148,25 @@ def test_a_speed_range_draws_each_episodes_speed_within_it(make_env):
     for bad in ((2.0, 1.5), (1.0,), -0.1, 6.0, "fast"):
         with pytest.raises(ValueError, match=r"target_speed_mps must be a speed in \[0, 5\] m/s, a \(low, high\)"):
             make_env(target_speed_mps=bad)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"max_steps": 0}, r"max_steps must be an int >= 1 steps, got 0"),
+    ({"max_steps": 2.5}, r"max_steps must be an int >= 1 steps, got 2.5"),
+    ({"max_steps": 3}, r"n_switches must be an int in \[0, max_steps = 3\), got 4"),
+    ({"distractors": -1}, r"distractors must be None \(the scene's count\) or an int >= 0, got -1"),
+    ({"distractors": 18}, r"distractors must be at most 17 \(one appearance each\), got 18"),
+    ({"theta_max_deg": -5}, r"theta_max_deg must be a number in \(0, 180\] degrees, got -5"),
+    ({"theta_max_deg": float("nan")}, r"theta_max_deg must be a number in \(0, 180\] degrees, got nan"),
+    ({"layout_seed": "x"}, r"layout_seed must be an int >= 0, got 'x'"),
+    ({"depth": "yes"}, r"depth must be True or False, got 'yes'"),
+    ({"randomise": 1}, r"randomise must be True or False or None, got 1"),
+])
+def test_an_argument_out_of_its_range_is_named_with_the_range(make_env, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        make_env(**kwargs).reset(seed=0)  # distractors' bound is the appearances', checked at reset
+
+
+def test_an_unknown_argument_raises_type_error(make_env):
+    with pytest.raises(TypeError, match="max_stepz"):
+        make_env(max_stepz=3)

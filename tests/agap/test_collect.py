@@ -163,3 +163,24 @@ def test_a_planned_teacher_dataset_in_the_occluder_room_replays_from_its_seeds(t
     again = collect_episode(gym.make(config.env_id, **config.env_kwargs), 11, config.teacher)
     assert np.array_equal(again.actions, next(ds.iterate_episodes()).actions)  # the teacher is deterministic too
     env.close()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--steps", "0"], "error: steps and workers must be >= 1, got 0, 1"),
+    (["--random-prob", "2"], "error: random_prob must be in [0, 1] and max_hold an int >= 1 steps, got 2.0, 4"),
+    (["--n-switches", "-1"], "error: n_switches must be an int >= 0, got -1"),
+    (["--base-seed", "-1"], "error: base_seed must be an int >= 0 (episode k's seed is base_seed + k), got -1"),
+    (["--fixed-goal", "50", "0"], "error: fixed_goal must be (rho* cm, theta* deg) within [200, 600] cm and "
+                                  "[-25, 25] deg, the instructions' goals, got (50.0, 0.0)"),
+    (["--env-id", "UCEVT-Atlantis-v0"], "error: --env-id UCEVT-Atlantis-v0 with env arguments"),
+    (["--env-kwargs", '{"max_steps": 0}'], "max_steps must be an int >= 1 steps, got 0"),
+    (["--env-kwargs", "[1]"], "--env-kwargs must be a JSON object, got '[1]'"),
+])
+def test_bad_collection_arguments_exit_2_saying_what_was_expected(tmp_path, capsys, argv, message):
+    from uc_evt_bench.data import collect as collect_module
+
+    with pytest.raises(SystemExit) as stop:
+        collect_module.main(["--steps", "5", *argv, "--root", str(tmp_path), "--no-progress"])
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # no dataset was begun

@@ -302,3 +302,19 @@ def test_a_terminated_training_command_says_what_it_kept_and_exits_143(tmp_path,
     assert update >= 2 and f"terminated; updates 1-{update} are kept in {tmp_path / 'run' / 'checkpoint.pt'}" in err
     with open(log, newline="") as f:
         assert int(list(csv.DictReader(f))[-1]["update"]) == update
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--updates", "0"], "error: updates must be an int >= 1, got 0"),
+    (["--eval-every", "-1"], "error: eval_every must be an int >= 0, got -1"),
+    (["--dataset-id", "nowhere/none-v0"], "error: no dataset nowhere/none-v0 in "),
+])
+def test_bad_training_arguments_exit_2_saying_what_was_expected(tmp_path, capsys, argv, message):
+    from uc_evt_bench.hievt.agap.train import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--run-dir", str(tmp_path / "run"), "--datasets-root", str(tmp_path), *argv])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and message in err
+    if "no dataset" in message:  # and says how to make it, since none can be downloaded
+        assert f"in {tmp_path}: make it with python -m uc_evt_bench.data.collect --dataset-id nowhere/none-v0" in err

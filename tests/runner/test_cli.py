@@ -164,6 +164,20 @@ def test_bad_arguments_are_clear_errors(tmp_path):
     assert proc.returncode == 2 and "unknown scene 'Atlantis'" in proc.stderr
 
 
+@pytest.mark.parametrize("env_kwargs, message", [
+    ('{"max_stepz": 30}', "error: --env-kwargs: the env takes no argument 'max_stepz'; it takes scene, obs_size,"),
+    ('{"max_steps": 3}', 'error: --env-kwargs {"max_steps": 3} on UCEVT-Suburb-v0: n_switches must be an int in '
+                         '[0, max_steps = 3), got 4'),
+])
+def test_bad_env_kwargs_are_one_clear_error_before_any_episode(tmp_path, env_kwargs, message):
+    # Checked in the main process on each condition's env (Suburb's, the only scene here), not in the workers.
+    out = tmp_path / "r.json"
+    proc = run_cli("--agent", "random", "--scenes", "Suburb", "--episodes", "1", "--workers", "2",
+                   "--env-kwargs", env_kwargs, "--out", str(out), "--quiet", cwd=tmp_path)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr and not out.exists()
+
+
 SLOW = '''
 import time
 import numpy as np

@@ -40,6 +40,8 @@ def test_scene_names_and_env_kwargs():
     (lambda: make_jobs("main", episodes=0), "--episodes"),
     (lambda: make_jobs("main", seed=-1), "--seed"),
     (lambda: make_jobs("switches", env_kwargs=(("n_switches", 2),)), "may not set n_switches"),
+    (lambda: make_jobs("main", env_kwargs=(("scene", "suburb"),)), r"may not set scene: the env id names the scene"),
+    (lambda: make_jobs("main", env_kwargs=(("render_mode", "rgb_array"),)), "may not set render_mode"),
     (lambda: parse_env_kwargs("[1]"), "JSON object"),
     (lambda: parse_env_kwargs("{max_steps: 3}"), "JSON object"),
     (lambda: Clock(latency_s=-1.0), "--latency"),

@@ -41,6 +41,22 @@ class CollectConfig:
     base_seed: int = 0  # episode k is reset with seed base_seed + k
     teacher: TeacherConfig = TeacherConfig()
 
+    def __post_init__(self):
+        if not (isinstance(self.base_seed, int) and self.base_seed >= 0):
+            raise ValueError(f"base_seed must be an int >= 0 (episode k's seed is base_seed + k), got {self.base_seed!r}")
+
+    def check_env(self) -> None:
+        """Make and reset the env once here, so that a bad env id or argument is one clear ``ValueError`` before
+        any worker starts."""
+        try:
+            env = gym.make(self.env_id, **self.env_kwargs)
+            try:
+                env.reset(seed=self.base_seed)
+            finally:
+                env.close()
+        except (gym.error.Error, TypeError, ValueError) as e:
+            raise ValueError(f"--env-id {self.env_id} with env arguments {json.dumps(self.env_kwargs)}: {e}") from None
+
 
 _worker_env: gym.Env | None = None
 
@@ -61,6 +77,7 @@ def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, 
     """Grow (or create) the dataset until it holds at least ``steps`` steps; returns it."""
     if steps < 1 or workers < 1:
         raise ValueError(f"steps and workers must be >= 1, got {steps!r}, {workers!r}")
+    config.check_env()
     wanted = json.loads(json.dumps(asdict(config)))
     with store.datasets_root(root):
         ds = minari.load_dataset(dataset_id) if store.dataset_exists(dataset_id) else None
@@ -137,11 +154,20 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])
-    config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **json.loads(a.env_kwargs)}, a.base_seed,
-                           TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed, a.expert))
     try:
+        extra = json.loads(a.env_kwargs)
+        if not isinstance(extra, dict):
+            raise ValueError("not an object")
+    except ValueError as e:  # json's errors are ValueErrors
+        p.error(f"--env-kwargs must be a JSON object, got {a.env_kwargs!r}: {e}")
+    try:
+        config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **extra}, a.base_seed,
+                               TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed, a.expert))
         with sigterm_as_interrupt():
             ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
+    except ValueError as e:  # bad input: what was expected, no traceback
+        print(f"error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the pool is shut down, the episodes written are kept
         print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; the episodes written so far are "
               f"kept in {a.dataset_id}; rerun the same command to resume.", file=sys.stderr)

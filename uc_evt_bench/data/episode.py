@@ -10,7 +10,7 @@ from minari.data_collector import EpisodeBuffer
 
 from uc_evt_bench.data.records import INFO_KEYS, NO_BOX, goal_box, iou_reward
 from uc_evt_bench.data.teacher import EXPERTS, NoisyPIDTeacher, goal_at, make_expert, sample_goal_schedule
-from uc_evt_bench.task.goals import Goal
+from uc_evt_bench.task.goals import RHO_RANGE_CM, THETA_RANGE_DEG, Goal
 
 TEACHER_STREAM = 0x7EAC  # the teacher's random stream is (TEACHER_STREAM, episode seed): the seed alone replays it
 
@@ -28,6 +28,17 @@ class TeacherConfig:
     def __post_init__(self):
         if self.expert not in EXPERTS:
             raise ValueError(f"expert must be one of {EXPERTS}, got {self.expert!r}")
+        if not (0.0 <= self.random_prob <= 1.0 and isinstance(self.max_hold, int) and self.max_hold >= 1):
+            raise ValueError(f"random_prob must be in [0, 1] and max_hold an int >= 1 steps, got {self.random_prob!r}, "
+                             f"{self.max_hold!r}")
+        if not (isinstance(self.n_switches, int) and self.n_switches >= 0):
+            raise ValueError(f"n_switches must be an int >= 0, got {self.n_switches!r}")
+        if self.fixed_goal is not None:
+            rho, theta = self.fixed_goal
+            if not (RHO_RANGE_CM[0] <= rho <= RHO_RANGE_CM[1] and THETA_RANGE_DEG[0] <= theta <= THETA_RANGE_DEG[1]):
+                raise ValueError(f"fixed_goal must be (rho* cm, theta* deg) within [{RHO_RANGE_CM[0]:g}, "
+                                 f"{RHO_RANGE_CM[1]:g}] cm and [{THETA_RANGE_DEG[0]:g}, {THETA_RANGE_DEG[1]:g}] deg, "
+                                 f"the instructions' goals, got {self.fixed_goal!r}")
 
 
 def collect_episode(env: gym.Env, seed: int, config: TeacherConfig = TeacherConfig(),

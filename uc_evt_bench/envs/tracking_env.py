@@ -25,6 +25,14 @@ DEFAULT_TARGET_SPEED_MPS = (0.5, 1.0)  # drawn per episode unless fixed
 DISTRACTOR_SPEED_MPS = (0.5, 1.2)
 
 
+def _is_int(value) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
+
+
 def _speed_range(target_speed_mps) -> tuple[float, float]:
     """The ``target_speed_mps`` argument as the (low, high) range each episode's speed is drawn from."""
     if target_speed_mps is None:
@@ -133,7 +141,12 @@ class UCEVTEnv(gym.Env):
     ``layout_seed``, ``theta_max_deg``, ``max_steps``, ``user`` (None: the
     scene's people; "walks-on": FlexibleRoom's; "keeps-follower": the unseen
     scenes' user and people, ``uc_evt_bench.world.scene.USER_MODELS``).
-    Unknown arguments raise.
+    Unknown arguments raise ``TypeError``; a value out of its range raises
+    ``ValueError`` naming the range: ``obs_size`` an int in [16, 1024],
+    ``max_steps`` an int ≥ 1, ``n_switches`` an int in [0, max_steps),
+    ``distractors`` an int in [0, 17] (one appearance each), ``theta_max_deg``
+    in (0, 180], ``layout_seed`` an int ≥ 0, ``rgb``, ``depth`` and
+    ``randomise`` booleans.
 
     ## Registered ids
     ``UCEVT-FlexibleRoom-v0`` (train); ``UCEVT-Suburb-v0``, ``UCEVT-Supermarket-v0``,
@@ -165,8 +178,20 @@ class UCEVTEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not (isinstance(obs_size, int) and 16 <= obs_size <= 1024):
             raise ValueError(f"obs_size must be an int in [16, 1024] pixels, got {obs_size!r}")
-        if not (isinstance(n_switches, int) and 0 <= n_switches < max_steps):
-            raise ValueError(f"n_switches must be an int in [0, max_steps), got {n_switches!r}")
+        if not (_is_int(max_steps) and max_steps >= 1):
+            raise ValueError(f"max_steps must be an int >= 1 steps, got {max_steps!r}")
+        if not (_is_int(n_switches) and 0 <= n_switches < max_steps):
+            raise ValueError(f"n_switches must be an int in [0, max_steps = {max_steps}), got {n_switches!r}")
+        if not (distractors is None or (_is_int(distractors) and distractors >= 0)):
+            raise ValueError(f"distractors must be None (the scene's count) or an int >= 0, got {distractors!r}")
+        if not (_is_real(theta_max_deg) and 0.0 < theta_max_deg <= 180.0):
+            raise ValueError(f"theta_max_deg must be a number in (0, 180] degrees, got {theta_max_deg!r}")
+        if not (_is_int(layout_seed) and layout_seed >= 0):
+            raise ValueError(f"layout_seed must be an int >= 0, got {layout_seed!r}")
+        for name, flag in (("rgb", rgb), ("depth", depth), ("randomise", randomise)):
+            if not (isinstance(flag, (bool, np.bool_)) or (flag is None and name == "randomise")):
+                raise ValueError(f"{name} must be True or False{' or None' if name == 'randomise' else ''}, "
+                                 f"got {flag!r}")
         if not 0.0 <= relative_share <= 1.0:
             raise ValueError(f"relative_share must be in [0, 1], got {relative_share!r}")
         target_speed_mps = _speed_range(target_speed_mps)

@@ -10,17 +10,19 @@ nothing, OpenVLA at 8 FPS (0.125 s) loses 1 step per decision and GPT-4o at
 
 from __future__ import annotations
 
+import inspect
+import json
 import math
 import time
 import traceback
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import gymnasium as gym
 import numpy as np
 
 from uc_evt_bench.agents.protocol import act_function, attach_function
-from uc_evt_bench.envs.tracking_env import DT_S
+from uc_evt_bench.envs.tracking_env import DT_S, UCEVTEnv
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.mkl_branch import check_branch
 from uc_evt_bench.runner.protocols import EpisodeJob
@@ -63,6 +65,31 @@ def make_env(job: EpisodeJob, rgb: bool = False, render_mode: str | None = None)
     horizon = int(kwargs.get("max_steps", MAX_EPISODE_STEPS))
     extra = {**({"rgb": True} if rgb else {}), **({"render_mode": render_mode} if render_mode else {})}
     return gym.make(job.condition.env_id, max_episode_steps=horizon, **kwargs, **extra)
+
+
+def check_env_arguments(jobs: Sequence[EpisodeJob]) -> None:
+    """Make and reset each condition's env once, with the run's ``--env-kwargs``, so that a bad one is one clear
+    ``ValueError`` here, before any episode, rather than a traceback from every worker."""
+    firsts: dict = {}
+    for job in jobs:
+        firsts.setdefault(job.condition, job)
+    for job in firsts.values():
+        given = dict(job.extra_kwargs)
+        if not given:
+            continue
+        takes = [name for name in inspect.signature(UCEVTEnv.__init__).parameters if name != "self"]
+        unknown = sorted(set(given) - set(takes))
+        if unknown:
+            raise ValueError(f"--env-kwargs: the env takes no argument {', '.join(map(repr, unknown))}; it takes "
+                             f"{', '.join(takes)} (UCEVTEnv's docstring, \"Arguments\")")
+        try:
+            env = make_env(job)
+            try:
+                env.reset(seed=job.seed)
+            finally:
+                env.close()
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"--env-kwargs {json.dumps(given)} on {job.condition.key}: {e}") from None
 
 
 def _checked(action: Any, agent_name: str) -> np.ndarray:

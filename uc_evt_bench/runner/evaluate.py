@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from uc_evt_bench.runner.episode import Clock
+from uc_evt_bench.runner.episode import Clock, check_env_arguments
 from uc_evt_bench.runner.executors import EXECUTORS, run_serial
 from uc_evt_bench.runner.loading import build, describe, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, make_jobs, scene_ids
@@ -41,6 +41,7 @@ def evaluate(cfg: RunConfig) -> dict:
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"--workers must be >= 1, got {cfg.workers!r}")
     jobs = make_jobs(cfg.protocol, cfg.scenes, cfg.episodes, cfg.seed, cfg.env_kwargs)
+    check_env_arguments(jobs)
     spec = resolve(cfg.agent)
     agent = build(spec)  # fail here, once, with a clear message, rather than in every worker
     run = {"protocol": cfg.protocol, "scenes": scene_ids(cfg.scenes, PROTOCOLS[cfg.protocol]),

@@ -94,6 +94,11 @@ def scene_ids(scenes: str | None, protocol: Protocol) -> list[str]:
     return out
 
 
+# env arguments a run's records would misreport if --env-kwargs set them
+RUNNER_OWNED = {"scene": "the env id names the scene (--scenes)",
+                "render_mode": "the runner renders nothing (python -m uc_evt_bench.video records episodes)"}
+
+
 def parse_env_kwargs(text: str | None) -> tuple[tuple[str, object], ...]:
     """``--env-kwargs '{"max_steps": 100}'`` as sorted pairs; a bad value is a clear error."""
     if not text:
@@ -119,6 +124,9 @@ def make_jobs(protocol: str, scenes: str | None = "all", episodes: int | None = 
     if not isinstance(seed, int) or seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {seed!r}")
     conditions = [cond for env_id in scene_ids(scenes, proto) for cond in proto.conditions(env_id)]
+    owned = sorted({k for k, _ in env_kwargs} & set(RUNNER_OWNED))
+    if owned:
+        raise ValueError(f"--env-kwargs may not set {', '.join(owned)}: {'; '.join(RUNNER_OWNED[k] for k in owned)}")
     clash = sorted({k for k, _ in env_kwargs} & {k for c in conditions for k, _ in c.env_kwargs})
     if clash:
         raise ValueError(f"--env-kwargs may not set {', '.join(clash)}: the {protocol!r} protocol fixes them")

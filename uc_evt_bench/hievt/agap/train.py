@@ -26,7 +26,7 @@ import torch
 from tqdm import tqdm
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.data.dataset import datasets_root
+from uc_evt_bench.data.dataset import dataset_exists, datasets_root
 from uc_evt_bench.hievt.agap.augment import random_occlusion, random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
@@ -54,6 +54,11 @@ def this_machine() -> dict:
 def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
     """The run's dataset, or its datasets' episodes one after the other."""
     with datasets_root(cfg.datasets_root):
+        missing = [i for i in cfg.dataset_ids if not dataset_exists(i)]
+        if missing:  # Minari's own error offers a download, which this benchmark's datasets never have
+            raise ValueError(f"no dataset {', '.join(missing)} in {minari.storage.get_dataset_path()}: make it with "
+                             f"python -m uc_evt_bench.data.collect --dataset-id {missing[0]} --steps N (docs/agap.md), "
+                             "or point --datasets-root at the folder that holds it")
         return OfflineData.concatenate([
             OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward,
                                     memory_input=cfg.agap.memory_input)
@@ -229,10 +234,13 @@ def parse_args(argv: list[str] | None = None) -> TrainConfig:
 
 
 def main(argv: list[str] | None = None) -> None:
-    cfg = parse_args(argv)
     try:
+        cfg = parse_args(argv)
         with sigterm_as_interrupt():
             run = train(cfg)
+    except ValueError as e:  # bad input: what was expected, no traceback
+        print(f"error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
         checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
         kept = (f"updates 1-{torch.load(checkpoint, map_location='cpu', weights_only=True)['update']} are kept in "
