@@ -28,8 +28,8 @@ from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
-from uc_evt_bench.runner.episode import Clock, make_env, run_episode
-from uc_evt_bench.runner.loading import build, resolve
+from uc_evt_bench.runner.episode import Clock, check_env_arguments, make_env, run_episode
+from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, EpisodeJob, make_jobs, parse_env_kwargs
 from uc_evt_bench.runner.results import record_id
 
@@ -129,8 +129,28 @@ def parse_indices(text: str) -> list[int]:
     out = []
     for part in text.split(","):
         lo, _, hi = part.strip().partition("-")
-        out += list(range(int(lo), int(hi or lo) + 1))
+        try:
+            first, last = int(lo), int(hi or lo)
+        except ValueError:
+            first, last = -1, -1
+        if not 0 <= first <= last:
+            raise ValueError(f"--episodes must be indices >= 0 and ranges FIRST-LAST, e.g. '0,3,5-7'; got {text!r}")
+        out += list(range(first, last + 1))
     return sorted(set(out))
+
+
+def parse_steps(text: str | None) -> list[int]:
+    """``--gif-steps "100:180"`` -> [100, 180]; None: the whole episode."""
+    if text is None:
+        return [0, MAX_EPISODE_STEPS]
+    first, _, last = text.partition(":")
+    try:
+        steps = [int(first), int(last)]
+    except ValueError:
+        steps = [-1, -1]
+    if not 0 <= steps[0] <= steps[1]:
+        raise ValueError(f"--gif-steps must be FIRST:LAST with 0 <= FIRST <= LAST, e.g. '100:180'; got {text!r}")
+    return steps
 
 
 def parser() -> argparse.ArgumentParser:
@@ -155,18 +175,26 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    wanted = parse_indices(args.episodes)
-    jobs = [j for j in make_jobs(args.protocol, args.scenes, max(wanted) + 1, args.seed, parse_env_kwargs(args.env_kwargs))
-            if j.index in wanted and args.condition in (None, j.condition.label)]
-    if not jobs:
-        print(f"error: no episode matches --condition {args.condition!r}", file=sys.stderr)
+    try:
+        wanted, gif_range = parse_indices(args.episodes), parse_steps(args.gif_steps)
+        jobs = [j for j in make_jobs(args.protocol, args.scenes, max(wanted) + 1, args.seed,
+                                     parse_env_kwargs(args.env_kwargs))
+                if j.index in wanted and args.condition in (None, j.condition.label)]
+        if not jobs:
+            raise ValueError(f"no episode matches --condition {args.condition!r}")
+        check_env_arguments(jobs)
+        spec = resolve(args.agent)
+        agent = build(spec)
+        stored = {}
+        if args.results:
+            try:
+                stored = {record_id(r): r for r in read_json(args.results)["episodes"]}
+            except (OSError, ValueError, KeyError, TypeError) as e:
+                raise ValueError(f"--results {args.results}: not a results file of python -m uc_evt_bench.run "
+                                 f"({e})") from None
+    except (AgentLoadError, ValueError, ImportError) as e:  # bad input: what was expected
+        print(f"error: {e}", file=sys.stderr)
         return 2
-    spec = resolve(args.agent)
-    agent = build(spec)
-    stored = {}
-    if args.results:
-        stored = {record_id(r): r for r in read_json(args.results)["episodes"]}
-    gif_range = [int(v) for v in args.gif_steps.split(":")] if args.gif_steps else [0, MAX_EPISODE_STEPS]
     traces, failed = [], 0
     for job in jobs:
         stem = f"{job.condition.env_id}_{job.condition.label}_seed{job.seed}".replace("=", "")

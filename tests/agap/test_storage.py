@@ -88,6 +88,16 @@ def test_a_file_of_another_format_is_refused_by_name(tmp_path):
         load_policy(tmp_path / "p.pt")
 
 
+def test_a_file_that_is_no_policy_is_refused_saying_what_was_expected(tmp_path):
+    (tmp_path / "notes.txt").write_text("# not a torch file\n")
+    torch.save([1, 2], tmp_path / "list.pt")
+    with pytest.raises(ValueError, match=r"notes.txt: not a policy file of AGAPPolicy.save or a training checkpoint "
+                                         r"\(torch.load with weights_only=True: UnpicklingError\)"):
+        load_policy(tmp_path / "notes.txt")
+    with pytest.raises(ValueError, match=r"list.pt: not a policy file .* \(holds a list\)"):
+        load_policy(tmp_path / "list.pt")
+
+
 def test_compact_writes_the_smaller_file_and_measures_its_action_gap_on_seeded_episodes(tmp_path, capsys):
     from uc_evt_bench.hievt.agap.compact import action_gap, main
 

@@ -56,3 +56,12 @@ def test_the_committed_leaderboard_rebuilds_byte_for_byte(tmp_path):
     build(copy)
     for name in (README, CSV):
         assert (copy / name).read_bytes() == (committed / name).read_bytes(), f"leaderboard/{name} is stale: rebuild it"
+
+
+def test_the_cli_names_a_missing_board_folder_and_a_negative_replay_count(tmp_path, capsys):
+    assert main(["build", str(tmp_path / "nowhere")]) == 2
+    assert f"error: {tmp_path / 'nowhere'} is not a folder: build takes the leaderboard's folder" in \
+        capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:
+        main(["verify", str(tmp_path), "--replay", "-1"])
+    assert stop.value.code == 2 and "--replay must be episodes >= 0 per results file" in capsys.readouterr().err

@@ -1,6 +1,7 @@
 """The recorder: a short episode as MP4 and GIF, read back; its replay is the runner's episode."""
 
 import cv2
+import pytest
 from PIL import Image
 
 from board_support import SHORT
@@ -45,3 +46,17 @@ def test_recording_does_not_change_the_episode(tmp_path):
         record, trace = record_episode(build(spec), "random", job, "speed", [lambda step, f: frames.append(step)])
         assert deterministic_view({"episodes": [record]}) == deterministic_view({"episodes": [stored]})
         assert frames == list(range(record["length"] + 1)) and len(trace["target_box"]) == record["length"] + 1
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--episodes", "3-1"], "error: --episodes must be indices >= 0 and ranges FIRST-LAST, e.g. '0,3,5-7'; got '3-1'"),
+    (["--gif", "--gif-steps", "5"], "error: --gif-steps must be FIRST:LAST with 0 <= FIRST <= LAST"),
+    (["--condition", "speed=9"], "error: no episode matches --condition 'speed=9'"),
+    (["--env-kwargs", '{"max_stepz": 1}'], "error: --env-kwargs: the env takes no argument 'max_stepz'"),
+    (["--results", "missing.json"], "error: --results missing.json: not a results file of python -m uc_evt_bench.run"),
+])
+def test_bad_arguments_exit_2_before_any_video(tmp_path, capsys, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
+    assert main(["--agent", "bbox-pid", "--out", str(tmp_path / "videos"), *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "videos").exists()

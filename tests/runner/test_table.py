@@ -37,3 +37,17 @@ def test_the_markdown_table_has_a_row_per_file_and_leaves_a_cell_it_lacks_empty(
     assert markdown_table([one, other]).splitlines() == [
         "| agent | FlexibleRoom[speed=2.0] | Suburb[speed=2.0] |", "|---|---|---|",
         "| hievt | 255/429/0.70 | 100/200/0.50 |", "| bbox-pid (privileged) | 255/429/0.70 |  |"]
+
+
+def test_the_table_command_prints_files_and_names_one_that_is_no_results_file(tmp_path, capsys):
+    import json
+
+    from uc_evt_bench.runner.table import main
+
+    good, bad = tmp_path / "hievt.json", tmp_path / "notes.json"
+    good.write_text(json.dumps(_doc("hievt")))
+    bad.write_text(json.dumps({"episodes": []}))
+    assert main([str(good)]) == 0
+    assert "| hievt | 255/429/0.70 | 100/200/0.50 |" in capsys.readouterr().out
+    assert main([str(good), str(bad)]) == 2
+    assert f"error: {bad}: not a results file of python -m uc_evt_bench.run (no 'aggregates')" in capsys.readouterr().err

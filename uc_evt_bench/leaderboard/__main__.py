@@ -45,7 +45,14 @@ def main(argv: list[str] | None = None) -> int:
         from uc_evt_bench.video import main as record
 
         return record(argv[1:])
-    args = parser().parse_args(argv)
+    p = parser()
+    args = p.parse_args(argv)
+    if args.command == "verify" and args.replay < 0:
+        p.error(f"--replay must be episodes >= 0 per results file (0: none), got {args.replay}")
+    if args.command == "build" and not args.folder.is_dir():
+        print(f"error: {args.folder} is not a folder: build takes the leaderboard's folder of submissions "
+              "(default: leaderboard)", file=sys.stderr)
+        return 2
     if args.command == "compare":
         from uc_evt_bench.leaderboard.compare import CompareError, compare_files, format_comparison
 

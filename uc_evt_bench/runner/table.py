@@ -53,9 +53,29 @@ def markdown_table(docs: list[dict]) -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":  # python -m uc_evt_bench.runner.table leaderboard/*/main.json.gz
+def main(argv: list[str] | None = None) -> int:
+    """``python -m uc_evt_bench.runner.table FILE...``: results files as one Markdown table."""
+    import argparse
     import sys
 
     from uc_evt_bench.jsonfile import read_json
 
-    print(markdown_table([read_json(p) for p in sys.argv[1:]]))
+    p = argparse.ArgumentParser(prog="python -m uc_evt_bench.runner.table",
+                                description="results files of python -m uc_evt_bench.run as one Markdown table")
+    p.add_argument("files", nargs="+", help="results files (.json or .json.gz)")
+    docs = []
+    for path in p.parse_args(argv).files:
+        try:
+            doc = read_json(path)
+            if not isinstance(doc, dict) or "aggregates" not in doc:
+                raise ValueError("no 'aggregates'")
+        except (OSError, ValueError) as e:
+            print(f"error: {path}: not a results file of python -m uc_evt_bench.run ({e})", file=sys.stderr)
+            return 2
+        docs.append(doc)
+    print(markdown_table(docs))
+    return 0
+
+
+if __name__ == "__main__":  # python -m uc_evt_bench.runner.table leaderboard/*/main.json.gz
+    raise SystemExit(main())

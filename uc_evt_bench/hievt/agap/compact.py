@@ -57,7 +57,10 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if args.episodes < 0:
         ap.error(f"--episodes must be 0 or more, got {args.episodes}")
-    source = load_policy(args.src)
+    try:
+        source = load_policy(args.src)
+    except (OSError, ValueError) as e:
+        ap.error(str(e))
     source.save(args.dst, args.storage)
     print(f"{args.dst}: {args.dst.stat().st_size / 1e6:.2f} MB (from {args.src.stat().st_size / 1e6:.2f} MB)")
     if args.episodes:
