@@ -19,6 +19,8 @@
 - ``TallBlock`` (session 36): the corridor watch counts only structure taller than the 1.0 m camera
   (``tall_structure_on_walk``: its run up the mask's column passes the horizon), which can hide the whole target;
   FlexibleRoom's furniture (at most 0.9 m) hides legs, not heads, and is left to the policy.
+- ``SlowFade`` / ``NoFade`` (session 37): the map forgets a count every 3 s instead of every second, or never
+  (sight lines still clear what they cross).
 
 The rules, each written before the runs it judged: held-out only for a candidate with dev FlexibleRoom
 (``--seed 7600000``, 40) >= 36 and dev unseen (``--episodes 10 --seed 7300000``) >= 51 of 90, K (the most
@@ -30,7 +32,9 @@ held-out only with dev unseen >= 55 of 90; it kept 51, as the shipped chase, and
 ``SmallDetour``'s: held-out only with both dev sets' FlexibleRoom >= 66 of 80 and unseen >= 89 of 180; it kept 68
 and 84 (docs/agap.md, "A small way round left to the policy"). ``TallBlock``'s (session 36): held-out only with both
 dev sets' FlexibleRoom >= 72 of 80 and unseen >= 89 of 180; it kept 68 and 86 (docs/agap.md, "Going round only what
-is taller than the camera").
+is taller than the camera"). ``SlowFade``'s and ``NoFade``'s (session 37): the second dev sets only with dev unseen >=
+56 of 90 and FlexibleRoom >= 31 of 40; they kept 51 and 32, 50 and 30 (docs/agap.md, "A map that forgets more
+slowly").
 """
 
 from __future__ import annotations
@@ -333,3 +337,27 @@ class TallBlockChase(MapChase):
 
 
 TallBlock = _agent(lambda r: TallBlockChase())  # session 36
+
+
+class SlowFadeMap(MaskMap):
+    """A map that forgets three times as slowly: one count every 3 s instead of every second."""
+
+    FADE_EVERY = 30
+
+
+class NoFadeMap(MaskMap):
+    """A map that never forgets: only sight lines clear a cell."""
+
+    FADE_EVERY = 10 ** 9
+
+
+class SlowFadeChase(_OwnMap):
+    MAP = SlowFadeMap
+
+
+class NoFadeChase(_OwnMap):
+    MAP = NoFadeMap
+
+
+SlowFade = _agent(lambda r: SlowFadeChase())  # session 37
+NoFade = _agent(lambda r: NoFadeChase())

@@ -154,3 +154,16 @@ def test_the_tall_block_variant_goes_round_only_what_rises_above_the_camera():
     assert _second_view_action(chase, low) is None and not chase.watch.blocked
     assert _second_view_action(variants.MapChase(), low) is not None  # the shipped chase goes round it
     assert _second_view_action(variants.TallBlockChase(), tall_view) is not None
+
+
+def test_the_slow_fade_maps_forget_a_count_every_3_s_or_never():
+    slow, never = variants.SlowFadeMap(), variants.NoFadeMap()
+    empty = np.zeros((64, 64, 3), np.uint8)  # nothing in view: only the fade changes a cell behind the tracker
+    for m in (slow, never):
+        m.score[100, 100] = 3
+    for view in range(1, 61):
+        slow.observe(empty)
+        never.observe(empty)
+        if view in (29, 30, 60):
+            assert slow.score[100, 100] == {29: 3, 30: 2, 60: 1}[view]
+    assert never.score[100, 100] == 3
