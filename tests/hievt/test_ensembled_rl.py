@@ -83,3 +83,22 @@ def test_each_ablation_ships_its_own_weights_with_the_goal_input_its_name_says()
         policy.reset()
         actions[name] = tuple(np.round(policy.act(mask, goal_box(350, -20)), 6))
     assert len(set(actions.values())) == 4, actions  # four different networks, not one file shipped twice
+
+
+def test_each_ablation_agent_acts_with_its_own_file(aligner):
+    from uc_evt_bench.assets import ASSETS
+    from uc_evt_bench.data.records import goal_box
+    from uc_evt_bench.hievt import ablations
+    from uc_evt_bench.hievt.agap import load_policy
+
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[20:44, 36:44] = 255
+    for agent_class, file in ((ablations.HIEVTVectorGoal, "agap_flexibleroom_vector_goal.pt"),
+                              (ablations.HIEVTNoRewardRegression, "agap_flexibleroom_no_reward_regression.pt"),
+                              (ablations.HIEVTPolarReward, "agap_flexibleroom_polar_reward.pt")):
+        agent, own = agent_class(aligner=aligner), load_policy(ASSETS / "weights" / file)
+        agent.policy.reset()
+        own.reset()
+        for _ in range(3):  # the LSTM's state carried: the same file gives the same actions step after step
+            np.testing.assert_array_equal(agent.policy.act(mask, goal_box(350, -20)), own.act(mask, goal_box(350, -20)))
+        assert agent.policy.training == own.training, agent_class.__name__
