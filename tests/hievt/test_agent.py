@@ -52,6 +52,28 @@ def test_relative_instruction_moves_the_goal_in_force(aligner):
     assert agent._goal[3] > far[3]  # closer: a taller box
 
 
+def test_the_asynchronous_agent_adopts_each_aligned_goal_once_the_service_has_it(aligner):
+    # The paper's HIEVT aligns in the background: the policy acts at once on the goal it has, and takes the
+    # new one at the first step after the aligner's answer.
+    mask = np.zeros((64, 64, 3), np.uint8)
+    agent = HIEVTAgent(aligner=aligner, asynchronous=True)
+    agent.reset(0)
+    for text, rho_cm in (("Keep the person in the far-away center.", 450), ("Move the person closer.", None)):
+        before = agent._goal
+        agent.act({"mask": mask, "instruction": text})
+        assert agent.service.wait_idle(30)
+        agent.act({"mask": mask, "instruction": text})
+        if rho_cm is not None:
+            assert agent._goal == pytest.approx(polar_to_bbox(rho_cm, 0), abs=0.02)
+        else:  # relative: applied to the goal in force, as the synchronous agent does
+            assert agent._goal[3] > before[3]
+    service = agent.service
+    agent.close()
+    assert agent.service is None
+    with pytest.raises(RuntimeError, match="the goal service is closed"):
+        service.submit("Keep the person on the left.")
+
+
 def test_hievt_is_a_registered_agent():
     assert resolve("hievt").target == "uc_evt_bench.hievt.agent:HIEVTAgent"
 

@@ -61,3 +61,19 @@ def test_the_map_search_agent_plays_a_real_episode_the_same_way_twice():
     first, second = (run_episode(build(resolve("hievt-search-map")), "hievt-search-map", make_env(job), job)
                      for _ in range(2))
     assert first["length"] == second["length"] and first["return"] == second["return"]
+
+
+def test_what_the_chase_keeps_in_the_map_s_frame_moves_with_the_map_when_it_recentres():
+    chase = MapChase()
+    oracle = chase.oracle
+    chase.target_xy = (20.0, 15.0)
+    chase.seen.extend([(1, (19.0, 15.0)), (2, (20.0, 15.0))])
+    oracle.path, oracle.last_xy = [(20.0, 15.0), (5.0, 15.0)], (16.0, 15.0)
+    oracle.trail.extend([(3.0, 15.0), (16.0, 15.0)])
+    chase.map.x = 23.4  # facing east (+x), 8.4 m from the 30 m map's middle
+    chase.map.moved(np.array([1.0, 0.0]))  # 0.1 m on: 8.5 m out, past the 8 m allowed, so the map shifts 85 cells
+    assert (chase.map.x, chase.map.y) == pytest.approx((15.0, 15.0))
+    assert chase.target_xy == pytest.approx((11.5, 15.0))
+    assert [xy for _, xy in chase.seen] == [pytest.approx((10.5, 15.0)), pytest.approx((11.5, 15.0))]
+    assert oracle.path == [pytest.approx((11.5, 15.0))]  # 5.0 - 8.5 falls off the map's west edge: dropped
+    assert list(oracle.trail) == [pytest.approx((7.5, 15.0))] and oracle.last_xy == pytest.approx((7.5, 15.0))
