@@ -37,7 +37,8 @@ The dead reckoning (``MaskMap._free_at``) keeps the belief map in every case but
 Run as a script, it counts how often ``hievt-search-map``'s own map blocks a cell the scene leaves free, among the
 cells it holds evidence on, by distance from the tracker (every step of the episodes; the truth laid in as
 ``TruthGridMap`` does, whose 0.2 m cells are marked wherever an obstacle touches them, so the share is if anything
-low):
+low), and how the map holds the cells the scene blocks: blocked, believed free on sight lines' evidence, forgotten
+(once blocked, no evidence now) or never seen (session 37):
 
     python scripts/belief_truth.py --scenes ModularOldTown,Supermarket --episodes 3 --seed 7300000
 """
@@ -54,7 +55,7 @@ import numpy as np
 from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch
 from uc_evt_bench.hievt.mapchase import MapChase
-from uc_evt_bench.hievt.maskmap import MaskMap
+from uc_evt_bench.hievt.maskmap import MaskMap, shifted_cells
 from uc_evt_bench.hievt.search import SearchReflexes
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.protocols import make_jobs
@@ -330,32 +331,59 @@ NoFalse = _privileged(lambda: TruthChase(NoFalseMap()))
 NoMissed = _privileged(lambda: TruthChase(NoMissedMap()))
 
 
-def false_obstacles(scenes: str, episodes: int, seed: int,
-                    env_kwargs: tuple = ()) -> dict[tuple[str, tuple], list[int]]:
-    """(scene, band) -> [cells blocked that the scene leaves free, cells blocked], over every step of
-    ``hievt-search-map`` on the protocol's episodes (``env_kwargs``: the env's, as (name, value) pairs), among the
-    cells its map holds evidence on."""
-    counts = collections.defaultdict(lambda: [0, 0])
+MAP_COUNTS = ("blocked", "false", "true", "hit", "believed_free", "forgotten", "never")
+
+
+def map_against_truth(scenes: str, episodes: int, seed: int,
+                      env_kwargs: tuple = ()) -> dict[tuple[str, tuple], dict[str, int]]:
+    """(scene, band) -> cell counts summed over every step of ``hievt-search-map`` on the protocol's episodes
+    (``env_kwargs``: the env's, as (name, value) pairs): the cells its map blocks (``blocked``) and those of them
+    the scene leaves free (``false``); the cells the scene blocks (``true``: its 0.2 m cells an obstacle touches,
+    so an obstacle's inside counts too) and how the map holds them: blocked (``hit``), free on the evidence of sight
+    lines (``believed_free``), without evidence though once blocked (``forgotten``) or never (``never``)."""
+    counts = collections.defaultdict(lambda: dict.fromkeys(MAP_COUNTS, 0))
     agent = HIEVTMapSearchAgent()
     for job in make_jobs("main", scenes, episodes, seed, env_kwargs):
         replay = EpisodeReplay(agent, job)
         truth = TruthGridMap()
         truth.world = replay.env.unwrapped.world
         scene = job.condition.env_id.split("-")[1]
+        m = agent.reflexes.map_chase.map
+        ever = {"blocked": np.zeros(m.score.shape, bool)}  # cells the map has blocked at some step
+
+        def follow(dx: float, dy: float, ever=ever, m=m) -> None:
+            ever["blocked"] = shifted_cells(ever["blocked"], int(round(dx / m.RES)), int(round(dy / m.RES)))
+
+        m.on_shift.append(follow)
+        centres = (np.arange(m.CELLS) + 0.5) * m.RES
         for _obs, _info, action in replay:
             if action is None:
                 break
-            m = agent.reflexes.map_chase.map  # as it stood when the agent chose this action
+            # the map as it stood when the agent chose this action
             truth.x, truth.y, truth.yaw = m.x, m.y, m.yaw
-            blocked, free = m.score > 0, ~truth.true_blocked()
-            i, j = np.nonzero(m.score != 0)
-            distance = np.hypot((i + 0.5) * m.RES - m.x, (j + 0.5) * m.RES - m.y)
+            blocked, true = m.score > 0, truth.true_blocked()
+            ever["blocked"] |= blocked
+            distance = np.hypot(centres[:, None] - m.x, centres[None, :] - m.y)
             for band in BANDS_M:
-                sel = (distance >= band[0]) & (distance < band[1])
-                counts[scene, band][0] += int((blocked[i[sel], j[sel]] & free[i[sel], j[sel]]).sum())
-                counts[scene, band][1] += int(blocked[i[sel], j[sel]].sum())
+                c, inside = counts[scene, band], (distance >= band[0]) & (distance < band[1])
+                b, t = blocked & inside, true & inside
+                unknown = t & (m.score == 0)
+                c["blocked"] += int(b.sum())
+                c["false"] += int((b & ~true).sum())
+                c["true"] += int(t.sum())
+                c["hit"] += int((t & blocked).sum())
+                c["believed_free"] += int((t & (m.score < 0)).sum())
+                c["forgotten"] += int((unknown & ever["blocked"]).sum())
+                c["never"] += int((unknown & ~ever["blocked"]).sum())
+        m.on_shift.remove(follow)
         replay.close()
     return dict(counts)
+
+
+def false_obstacles(scenes: str, episodes: int, seed: int,
+                    env_kwargs: tuple = ()) -> dict[tuple[str, tuple], list[int]]:
+    """(scene, band) -> [cells blocked that the scene leaves free, cells blocked] (``map_against_truth``)."""
+    return {key: [c["false"], c["blocked"]] for key, c in map_against_truth(scenes, episodes, seed, env_kwargs).items()}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -364,10 +392,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--episodes", type=int, default=3, help="episodes per scene")
     p.add_argument("--seed", type=int, default=7300000)
     a = p.parse_args(argv)
-    counts = false_obstacles(a.scenes, a.episodes, a.seed)
-    print("scene            band      free in the scene / blocked on the map")
-    for (scene, (near, far)), (wrong, blocked) in sorted(counts.items()):
-        print(f"{scene:16s} {near:.1f}-{far:.1f} m {wrong / max(1, blocked):.2f} ({wrong} of {blocked})")
+    counts = map_against_truth(a.scenes, a.episodes, a.seed)
+    print("scene            band      free in the scene / blocked on the map | the scene's blocked cells on the map: "
+          "blocked / believed free / forgotten / never seen")
+    for (scene, (near, far)), c in sorted(counts.items()):
+        true = max(1, c["true"])
+        print(f"{scene:16s} {near:.1f}-{far:.1f} m {c['false'] / max(1, c['blocked']):.2f} ({c['false']} of "
+              f"{c['blocked']}) | " + " / ".join(f"{c[k] / true:.2f}" for k in MAP_COUNTS[3:]) + f" of {c['true']}")
 
 
 if __name__ == "__main__":

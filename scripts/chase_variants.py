@@ -21,6 +21,8 @@
   FlexibleRoom's furniture (at most 0.9 m) hides legs, not heads, and is left to the policy.
 - ``SlowFade`` / ``NoFade`` (session 37): the map forgets a count every 3 s instead of every second, or never
   (sight lines still clear what they cross).
+- ``CarDepth`` / ``CarsMapped`` (session 37): vehicles read at a body 0.15 m above the ground (parked cars'), not
+  on the floor; and their faces kept in the map as still obstacles' feet.
 
 The rules, each written before the runs it judged: held-out only for a candidate with dev FlexibleRoom
 (``--seed 7600000``, 40) >= 36 and dev unseen (``--episodes 10 --seed 7300000``) >= 51 of 90, K (the most
@@ -34,7 +36,9 @@ and 84 (docs/agap.md, "A small way round left to the policy"). ``TallBlock``'s (
 dev sets' FlexibleRoom >= 72 of 80 and unseen >= 89 of 180; it kept 68 and 86 (docs/agap.md, "Going round only what
 is taller than the camera"). ``SlowFade``'s and ``NoFade``'s (session 37): the second dev sets only with dev unseen >=
 56 of 90 and FlexibleRoom >= 31 of 40; they kept 51 and 32, 50 and 30 (docs/agap.md, "A map that forgets more
-slowly").
+slowly"). ``CarDepth``'s and ``CarsMapped``'s: held-out only with >= 33 of the 40 dev episodes of ParkingLot and
+Suburb (both dev sets; the shipped chase 29); they kept 28 and 28 (docs/agap.md, "How the map holds what the scene
+blocks").
 """
 
 from __future__ import annotations
@@ -50,7 +54,7 @@ from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.blocked import IS_STRUCTURE
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch, corridor_spans
 from uc_evt_bench.hievt.mapchase import MapChase
-from uc_evt_bench.hievt.maskmap import IS_STILL, MaskMap, shifted_cells
+from uc_evt_bench.hievt.maskmap import IS_HIDING, IS_STILL, IS_VEHICLE, MaskMap, _lowest_row, shifted_cells
 from uc_evt_bench.hievt.search import SearchReflexes, turn_command_deg
 from uc_evt_bench.planned_oracle import segment_distance
 from uc_evt_bench.world.navigation import SnappingPathPlanner
@@ -351,13 +355,50 @@ class NoFadeMap(MaskMap):
     FADE_EVERY = 10 ** 9
 
 
-class SlowFadeChase(_OwnMap):
-    MAP = SlowFadeMap
+SlowFade = _agent(lambda r: MapChase(SlowFadeMap()))  # session 37
+NoFade = _agent(lambda r: MapChase(NoFadeMap()))
 
 
-class NoFadeChase(_OwnMap):
-    MAP = NoFadeMap
+class CarDepthMap(MaskMap):
+    """Vehicles read where their body's bottom edge is, 0.15 m up (parked cars' bodies stand 0.10-0.18 m above the
+    ground), not on the floor: their block for the current view at 0.85 of the level-floor depth, and the floor
+    seen under a car's front left uncleared."""
+
+    CAR_BOTTOM_M = 0.15
+    MAP_CARS = False  # CarsMapped: each vehicle face also adds a foot's evidence to the map, as a still obstacle
+
+    def observe(self, mask: np.ndarray) -> None:
+        super().observe(mask)  # the level reading, whose _mark_vehicles below reads the body's height
+        size = mask.shape[0]
+        _, depth, slope = self._rays
+        codes = mask[size // 2:, :, 1]
+        still = _lowest_row(IS_STILL[codes], size)
+        vehicle = _lowest_row(IS_VEHICLE[codes], size)
+        hiding = _lowest_row(IS_HIDING[codes] | np.all(mask[size // 2:] == 255, axis=-1), size)
+        faces = np.nonzero((vehicle >= 0) & (vehicle == hiding) & (vehicle > still) & (vehicle < size - 1))[0]
+        level = np.minimum(depth[vehicle[faces]], self.MAX_RANGE_M)
+        body = level * self._body_scale()
+        # the level reading cleared the floor out to `level` at these sight-line points: give back those beyond the body
+        nearest = depth[size - 1]
+        steps = nearest + np.arange(int(math.ceil((self.MAX_RANGE_M - nearest) / (self.RES / 2)))) * (self.RES / 2)
+        under = (steps[None, :] >= body[:, None]) & (steps[None, :] < level[:, None])
+        along = np.broadcast_to(steps[None, :], under.shape)[under]
+        self._add(along, along * slope[np.repeat(faces, under.sum(axis=1))], self.SIGHT)
+        if self.MAP_CARS:
+            close = faces[body <= self.MAX_RANGE_M]
+            ahead = depth[vehicle[close]] * self._body_scale() + self.RES / 2
+            self._add(ahead, ahead * slope[close], self.FOOT)
+
+    def _body_scale(self) -> float:
+        return 1.0 - self.CAR_BOTTOM_M / CAMERA_HEIGHT_M
+
+    def _mark_vehicles(self, row, depth, slope, size) -> None:
+        super()._mark_vehicles(row, depth * self._body_scale(), slope, size)
 
 
-SlowFade = _agent(lambda r: SlowFadeChase())  # session 37
-NoFade = _agent(lambda r: NoFadeChase())
+class CarsMappedMap(CarDepthMap):
+    MAP_CARS = True
+
+
+CarDepth = _agent(lambda r: MapChase(CarDepthMap()))  # session 37
+CarsMapped = _agent(lambda r: MapChase(CarsMappedMap()))

@@ -85,6 +85,14 @@ def test_false_obstacles_counts_each_blocked_cell_once_per_step():
     assert sum(blocked for _, blocked in counts.values()) > 0
 
 
+def test_the_scene_s_blocked_cells_are_each_held_one_way_by_the_map():
+    counts = belief_truth.map_against_truth("ParkingLot", 1, 7300000, (("max_steps", 20),))
+    for c in counts.values():  # hit, believed free, forgotten and never seen split the scene's blocked cells
+        assert c["hit"] + c["believed_free"] + c["forgotten"] + c["never"] == c["true"]
+        assert c["hit"] == c["blocked"] - c["false"]  # what the map blocks rightly, counted from either side
+    assert sum(c["true"] for c in counts.values()) > 0 and sum(c["hit"] for c in counts.values()) > 0
+
+
 def test_the_true_pose_is_carried_into_the_maps_frame_from_the_first_view():
     world, view = _world(), np.zeros((64, 64, 3), np.uint8)
     pose = belief_truth.TruthPoseMap()

@@ -167,3 +167,19 @@ def test_the_slow_fade_maps_forget_a_count_every_3_s_or_never():
         if view in (29, 30, 60):
             assert slow.score[100, 100] == {29: 3, 30: 2, 60: 1}[view]
     assert never.score[100, 100] == 3
+
+
+def test_a_car_is_read_at_its_body_s_height_and_mapped_as_an_obstacle_only_by_cars_mapped():
+    view = np.zeros((64, 64, 3), np.uint8)
+    view[40:48, 24:40] = categories.PALETTE[categories.VEHICLE]  # lowest row 47: the level floor's 2.0 m
+    level, mapped, depth_only = variants.MaskMap(), variants.CarsMappedMap(), variants.CarDepthMap()
+    for m in (level, mapped, depth_only):
+        m.observe(view)
+    # row 47's centre is 15.5 px below the horizon: 32 / 15.5 = 2.065 m on a level floor, 0.85 of it for a body
+    # 0.15 m up: 1.755 m. The block starts at the first cell the face falls in, straight ahead (cell row 150).
+    assert level.cars[150 + 20, 150] and not level.cars[150 + 17, 150]
+    assert mapped.cars[150 + 17, 150] and not mapped.cars[150 + 16, 150]
+    # the floor between the body's 1.755 m and 2.065 m stays uncleared; the level reading clears it
+    assert level.score[150 + 18, 150] < 0 and depth_only.score[150 + 18, 150] == 0
+    assert mapped.score[150 + 18, 150] == variants.MaskMap.FOOT and depth_only.score[150 + 17, 150] <= 0
+    assert not (level.score > 0).any() and not (depth_only.score > 0).any()
