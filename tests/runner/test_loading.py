@@ -53,6 +53,9 @@ def test_installed_distribution_registers_by_entry_point(tmp_path, monkeypatch):
     ("model.zip", "no such model zip"),
     ("numpy:ndarray", "constructing numpy:ndarray"),
     ("baselines.bbox_pid:PAPER", "has neither reset"),
+    ("", "--agent must be a registered name, module:Class, path/to/file.py:Class or model.zip"),
+    ("baselines.bbox_pid:", "expected module:Class or path/to/file.py:Class"),
+    (":BBoxPID", "expected module:Class or path/to/file.py:Class"),
 ])
 def test_bad_specs_name_the_agent(spec, message):
     with pytest.raises(AgentLoadError, match=message):

@@ -97,6 +97,18 @@ def test_a_run_with_other_settings_is_refused_and_leaves_the_file_free(tmp_path)
     resumed.close()
 
 
+def test_a_file_holding_an_episode_the_run_does_not_have_is_refused(tmp_path):
+    # e.g. a file of --episodes 3 resumed with --episodes 2: resuming would drop or mix its third episode
+    path = saved_with_one_episode(tmp_path / "r.json")
+    doc = json.loads(path.read_text())
+    doc["episodes"][0] = record(12)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ResultsMismatch, match=r"holds an episode this run does not have: "
+                                              r"\('UCEVT-FlexibleRoom-v0', 'default', 12\)"):
+        ResultsFile(path, {"spec": "x"}, {"protocol": "main"}, JOBS)
+    assert not (tmp_path / "r.json.lock").exists()
+
+
 def test_the_blas_mode_is_recorded_only_when_set(monkeypatch):
     monkeypatch.delenv("MKL_CBWR", raising=False)
     assert "mkl_cbwr" not in package_versions()  # files made without it keep the header they always had
