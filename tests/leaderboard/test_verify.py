@@ -188,14 +188,6 @@ def test_metadata_that_disagrees_with_the_results_is_rejected(board, copy_of):
     (lambda m: m.update(results={"main": "../main.json"}), "results.main: must be a file name in the folder"),
     (lambda m: m.update(results={"chase": "main.json"}), "results.chase: unknown protocol"),
     (lambda m: m.update(metadata_version=3), "metadata_version: is 3; this verifier knows version 1"),
-])
-def test_bad_metadata_is_rejected(board, copy_of, change, reason):
-    sub = copy_of(board / "random")
-    edit(sub / "submission.json", change)
-    assert reason in reasons(sub)
-
-
-@pytest.mark.parametrize("change, reason", [
     (lambda m: m.update(seed=3), "submission.json: unknown fields ['seed']; known: ["),
     (lambda m: m.update(authors=[]), "submission.json.authors: must be a non-empty list of names"),
     (lambda m: m.update(authors="Test Author"), "submission.json.authors: has the wrong type (str)"),
@@ -203,7 +195,7 @@ def test_bad_metadata_is_rejected(board, copy_of, change, reason):
     (lambda m: m.update(traces="../traces.json"), "submission.json.traces: must be a file name in the folder, got "
                                                   "'../traces.json'"),
 ])
-def test_more_bad_metadata_is_rejected_saying_where_and_what(board, copy_of, change, reason):
+def test_bad_metadata_is_rejected(board, copy_of, change, reason):
     sub = copy_of(board / "random")
     edit(sub / "submission.json", change)
     assert reason in reasons(sub)
@@ -215,23 +207,40 @@ def test_metadata_that_is_no_object_is_rejected(board, copy_of):
     assert "submission.json: expected a JSON object" in reasons(sub)
 
 
-@pytest.mark.parametrize("change, reason", [
-    (lambda d: d.pop("aggregates"), "main.json: missing key 'aggregates'"),
-    (lambda d: d.update(complete="yes"), 'main.json.complete: expected bool, found "yes"'),
-    (lambda d: d["agent"].update(ranked=1), "main.json: agent.ranked: expected bool, found 1"),
-    (lambda d: d["run"].pop("seed"), "main.json: run: missing key 'seed'"),
-    (lambda d: d["episodes"][0].update(seed=True), "main.json: episodes[0].seed: expected int, found true"),
-    (lambda d: d["episodes"][1].update(length=0), "main.json: episodes[1] (UCEVT-FlexibleRoom-v0 [default] seed "
-                                                  "1000001): length 0 is outside 1..max_steps (30)"),
-    (lambda d: d["episodes"][0].update(end_reason="bored"), "end_reason 'bored' is not one of ('lost', "
-                                                            "'collision', 'max_steps')"),
-    (lambda d: d["episodes"][0].update(schedule=[[3, "Keep the person on the left.", 350, -20]]),
+SHAPE, RUN = False, True  # RUN: the aggregates recomputed after the change, as a careful cheat would
+
+
+@pytest.mark.parametrize("recompute, change, reason", [
+    (SHAPE, lambda d: d.pop("aggregates"), "main.json: missing key 'aggregates'"),
+    (SHAPE, lambda d: d.update(complete="yes"), 'main.json.complete: expected bool, found "yes"'),
+    (SHAPE, lambda d: d["agent"].update(ranked=1), "main.json: agent.ranked: expected bool, found 1"),
+    (SHAPE, lambda d: d["run"].pop("seed"), "main.json: run: missing key 'seed'"),
+    (SHAPE, lambda d: d["episodes"][0].update(seed=True), "main.json: episodes[0].seed: expected int, found true"),
+    (SHAPE, lambda d: d["episodes"][1].update(length=0),
+     "main.json: episodes[1] (UCEVT-FlexibleRoom-v0 [default] seed 1000001): length 0 is outside 1..max_steps (30)"),
+    (SHAPE, lambda d: d["episodes"][0].update(end_reason="bored"),
+     "end_reason 'bored' is not one of ('lost', 'collision', 'max_steps')"),
+    (SHAPE, lambda d: d["episodes"][0].update(schedule=[[3, "Keep the person on the left.", 350, -20]]),
      "schedule must be [[step, instruction, rho*, theta*], ...] starting at step 0"),
-    (lambda d: d["episodes"][0]["schedule"].pop(), "schedule has 3 switches, the condition has 4"),
+    (SHAPE, lambda d: d["episodes"][0]["schedule"].pop(), "schedule has 3 switches, the condition has 4"),
+    (RUN, lambda d: d["run"].update(protocol="speed"),
+     "main.json: run.protocol: is 'speed' but submission.json lists the file under 'main'"),
+    (RUN, lambda d: d["run"].update(seed=7000000),
+     "main.json: run.seed: is 7000000; leaderboard runs use the default seed 1000000"),
+    (RUN, lambda d: d["run"].update(scenes=[]), "main.json: run.scenes: must list the env ids run, got []"),
+    (RUN, lambda d: d["run"].update(scenes=["UCEVT-Atlantis-v0"]),
+     "main.json: run: does not define a run of the 'main' protocol: unknown scene 'UCEVT-Atlantis-v0'"),
+    (RUN, lambda d: d["episodes"][0].update(index=1), "main.json: episodes[0].index: is 1, the protocol gives 0"),
+    (RUN, lambda d: d["episodes"][0].update(env_version="v9"),
+     "main.json: episodes[0].env_version: is 'v9', the protocol gives"),
+    (RUN, lambda d: d.update(n_expected=5), "main.json: complete/n_expected: say True/5, the protocol has 4 episodes"),
+    (RUN, lambda d: d["agent"].update(ranked=False),
+     "main.json: agent.ranked: a privileged agent is never ranked, any other one is"),
 ])
-def test_a_results_file_of_the_wrong_shape_is_rejected_saying_where_and_what(board, copy_of, change, reason):
+def test_a_results_file_of_the_wrong_shape_or_run_is_rejected_saying_where_and_what(board, copy_of, recompute,
+                                                                                   change, reason):
     sub = copy_of(board / "random")
-    edit(sub / "main.json", change)
+    edit(sub / "main.json", change, recompute=recompute)
     assert reason in reasons(sub)
 
 
@@ -295,27 +304,6 @@ def test_a_truncated_gzip_results_file_is_rejected_as_unreadable(board, copy_of)
     raw = (sub / "main.json.gz").read_bytes()
     (sub / "main.json.gz").write_bytes(raw[: len(raw) // 2])
     assert "main.json.gz: not readable JSON" in reasons(sub)
-
-
-@pytest.mark.parametrize("change, reason", [
-    (lambda d: d["run"].update(protocol="speed"), "main.json: run.protocol: is 'speed' but submission.json lists the "
-                                                  "file under 'main'"),
-    (lambda d: d["run"].update(seed=7000000), "main.json: run.seed: is 7000000; leaderboard runs use the default seed "
-                                              "1000000"),
-    (lambda d: d["run"].update(scenes=[]), "main.json: run.scenes: must list the env ids run, got []"),
-    (lambda d: d["run"].update(scenes=["UCEVT-Atlantis-v0"]), "main.json: run: does not define a run of the 'main' "
-                                                              "protocol: unknown scene 'UCEVT-Atlantis-v0'"),
-    (lambda d: d["episodes"][0].update(index=1), "main.json: episodes[0].index: is 1, the protocol gives 0"),
-    (lambda d: d["episodes"][0].update(env_version="v9"), "main.json: episodes[0].env_version: is 'v9', the protocol "
-                                                          "gives"),
-    (lambda d: d.update(n_expected=5), "main.json: complete/n_expected: say True/5, the protocol has 4 episodes"),
-    (lambda d: d["agent"].update(ranked=False), "main.json: agent.ranked: a privileged agent is never ranked, any "
-                                                "other one is"),
-])
-def test_a_run_that_is_not_the_protocol_s_is_rejected_saying_where_and_what(board, copy_of, change, reason):
-    sub = copy_of(board / "random")
-    edit(sub / "main.json", change, recompute=True)
-    assert reason in reasons(sub)
 
 
 def test_an_aggregate_without_episodes_is_rejected(board, copy_of):
