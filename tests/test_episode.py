@@ -170,3 +170,15 @@ def test_an_argument_out_of_its_range_is_named_with_the_range(make_env, kwargs, 
 def test_an_unknown_argument_raises_type_error(make_env):
     with pytest.raises(TypeError, match="max_stepz"):
         make_env(max_stepz=3)
+
+
+def test_an_env_check_names_what_the_env_takes_or_the_range_it_missed():
+    from uc_evt_bench.envs.arguments import check_env
+
+    check_env("UCEVT-FlexibleRoom-v0", {"max_steps": 30}, seed=0)  # good arguments: no error
+    with pytest.raises(ValueError, match=r"the env takes no argument 'max_stepz'; it takes scene, obs_size, rgb, "):
+        check_env("UCEVT-FlexibleRoom-v0", {"max_stepz": 30}, seed=0)
+    with pytest.raises(ValueError, match=r"distractors must be at most 17 \(one appearance each\), got 30"):
+        check_env("UCEVT-FlexibleRoom-v0", {"distractors": 30}, seed=0)  # found at reset
+    with pytest.raises(ValueError, match="Environment `UCEVT-Atlantis` doesn't exist"):
+        check_env("UCEVT-Atlantis-v0", {}, seed=0)

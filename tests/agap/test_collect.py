@@ -175,6 +175,9 @@ def test_a_planned_teacher_dataset_in_the_occluder_room_replays_from_its_seeds(t
     (["--env-id", "UCEVT-Atlantis-v0"], "error: --env-id UCEVT-Atlantis-v0 with env arguments"),
     (["--env-kwargs", '{"max_steps": 0}'], "max_steps must be an int >= 1 steps, got 0"),
     (["--env-kwargs", "[1]"], "--env-kwargs must be a JSON object, got '[1]'"),
+    (["--env-kwargs", '{"obs_sz": 32}'], "error: --env-id UCEVT-FlexibleRoom-v0 with env arguments "
+                                         '{"target_speed_mps": [0.5, 2.0], "obs_sz": 32}: the env takes no argument '
+                                         "'obs_sz'; it takes scene, obs_size,"),
 ])
 def test_bad_collection_arguments_exit_2_saying_what_was_expected(tmp_path, capsys, argv, message):
     from uc_evt_bench.data import collect as collect_module

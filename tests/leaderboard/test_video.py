@@ -52,7 +52,8 @@ def test_recording_does_not_change_the_episode(tmp_path):
     (["--episodes", "3-1"], "error: --episodes must be indices >= 0 and ranges FIRST-LAST, e.g. '0,3,5-7'; got '3-1'"),
     (["--gif", "--gif-steps", "5"], "error: --gif-steps must be FIRST:LAST with 0 <= FIRST <= LAST"),
     (["--condition", "speed=9"], "error: no episode matches --condition 'speed=9'"),
-    (["--env-kwargs", '{"max_stepz": 1}'], "error: --env-kwargs: the env takes no argument 'max_stepz'"),
+    (["--env-kwargs", '{"max_stepz": 1}'], 'error: --env-kwargs {"max_stepz": 1} on UCEVT-FlexibleRoom-v0: the env '
+                                           "takes no argument 'max_stepz'"),
     (["--results", "missing.json"], "error: --results missing.json: not a results file of python -m uc_evt_bench.run"),
 ])
 def test_bad_arguments_exit_2_before_any_video(tmp_path, capsys, monkeypatch, argv, message):

@@ -165,7 +165,8 @@ def test_bad_arguments_are_clear_errors(tmp_path):
 
 
 @pytest.mark.parametrize("env_kwargs, message", [
-    ('{"max_stepz": 30}', "error: --env-kwargs: the env takes no argument 'max_stepz'; it takes scene, obs_size,"),
+    ('{"max_stepz": 30}', 'error: --env-kwargs {"max_stepz": 30} on UCEVT-Suburb-v0: the env takes no argument '
+                          "'max_stepz'; it takes scene, obs_size,"),
     ('{"max_steps": 3}', 'error: --env-kwargs {"max_steps": 3} on UCEVT-Suburb-v0: n_switches must be an int in '
                          '[0, max_steps = 3), got 4'),
 ])

@@ -25,6 +25,7 @@ from uc_evt_bench.data import DEFAULT_DATASET_ID
 from uc_evt_bench.data import dataset as store
 from uc_evt_bench.data.episode import TeacherConfig, collect_episode
 from uc_evt_bench.data.teacher import EXPERTS
+from uc_evt_bench.envs.arguments import check_env
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
 
 # The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
@@ -49,12 +50,8 @@ class CollectConfig:
         """Make and reset the env once here, so that a bad env id or argument is one clear ``ValueError`` before
         any worker starts."""
         try:
-            env = gym.make(self.env_id, **self.env_kwargs)
-            try:
-                env.reset(seed=self.base_seed)
-            finally:
-                env.close()
-        except (gym.error.Error, TypeError, ValueError) as e:
+            check_env(self.env_id, self.env_kwargs, self.base_seed)
+        except ValueError as e:
             raise ValueError(f"--env-id {self.env_id} with env arguments {json.dumps(self.env_kwargs)}: {e}") from None
 
 

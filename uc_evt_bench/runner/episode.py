@@ -10,7 +10,6 @@ nothing, OpenVLA at 8 FPS (0.125 s) loses 1 step per decision and GPT-4o at
 
 from __future__ import annotations
 
-import inspect
 import json
 import math
 import time
@@ -22,7 +21,8 @@ import gymnasium as gym
 import numpy as np
 
 from uc_evt_bench.agents.protocol import act_function, attach_function
-from uc_evt_bench.envs.tracking_env import DT_S, UCEVTEnv
+from uc_evt_bench.envs.arguments import check_env
+from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.mkl_branch import check_branch
 from uc_evt_bench.runner.protocols import EpisodeJob
@@ -74,22 +74,12 @@ def check_env_arguments(jobs: Sequence[EpisodeJob]) -> None:
     for job in jobs:
         firsts.setdefault(job.condition, job)
     for job in firsts.values():
-        given = dict(job.extra_kwargs)
-        if not given:
-            continue
-        takes = [name for name in inspect.signature(UCEVTEnv.__init__).parameters if name != "self"]
-        unknown = sorted(set(given) - set(takes))
-        if unknown:
-            raise ValueError(f"--env-kwargs: the env takes no argument {', '.join(map(repr, unknown))}; it takes "
-                             f"{', '.join(takes)} (UCEVTEnv's docstring, \"Arguments\")")
-        try:
-            env = make_env(job)
+        if job.extra_kwargs:
             try:
-                env.reset(seed=job.seed)
-            finally:
-                env.close()
-        except (TypeError, ValueError) as e:
-            raise ValueError(f"--env-kwargs {json.dumps(given)} on {job.condition.key}: {e}") from None
+                check_env(job.condition.env_id, job.env_kwargs(), job.seed)
+            except ValueError as e:
+                raise ValueError(f"--env-kwargs {json.dumps(dict(job.extra_kwargs))} on {job.condition.key}: {e}") \
+                    from None
 
 
 def _checked(action: Any, agent_name: str) -> np.ndarray:

@@ -136,9 +136,7 @@ def load_policy(path: str | Path) -> AGAPPolicy:
     """A policy file written by ``AGAPPolicy.save`` (or a training checkpoint's ``policy`` entry), weights only."""
     try:
         d = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise
-    except (RuntimeError, OSError, EOFError, pickle.UnpicklingError) as e:  # not a torch file, or not weights only
+    except (RuntimeError, EOFError, pickle.UnpicklingError) as e:  # not a torch file, or not weights only
         # torch's own message runs on for lines and suggests weights_only=False, which a policy file never needs
         raise ValueError(f"{path}: not a policy file of AGAPPolicy.save or a training checkpoint (torch.load with "
                          f"weights_only=True: {type(e).__name__})") from None

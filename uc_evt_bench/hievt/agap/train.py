@@ -236,11 +236,13 @@ def parse_args(argv: list[str] | None = None) -> TrainConfig:
 def main(argv: list[str] | None = None) -> None:
     try:
         cfg = parse_args(argv)
+    except ValueError as e:  # bad input: what was expected, no traceback
+        _refuse(e)
+    try:
         with sigterm_as_interrupt():
             run = train(cfg)
-    except ValueError as e:  # bad input: what was expected, no traceback
-        print(f"error: {e}", file=sys.stderr)
-        raise SystemExit(2) from None
+    except ValueError as e:
+        _refuse(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
         checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
         kept = (f"updates 1-{torch.load(checkpoint, map_location='cpu', weights_only=True)['update']} are kept in "
@@ -249,6 +251,11 @@ def main(argv: list[str] | None = None) -> None:
               "to resume.", file=sys.stderr)
         raise SystemExit(exit_code(e)) from None
     print(f"run: {run} (log.csv, curves.png, checkpoint.pt, policy.pt)")
+
+
+def _refuse(e: ValueError) -> None:
+    print(f"error: {e}", file=sys.stderr)
+    raise SystemExit(2) from None
 
 
 if __name__ == "__main__":
