@@ -54,7 +54,7 @@ from uc_evt_bench.hievt.agent import HIEVTMapSearchAgent
 from uc_evt_bench.hievt.blocked import IS_STRUCTURE
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch, corridor_spans
 from uc_evt_bench.hievt.mapchase import MapChase
-from uc_evt_bench.hievt.maskmap import IS_HIDING, IS_STILL, IS_VEHICLE, MaskMap, _lowest_row, shifted_cells
+from uc_evt_bench.hievt.maskmap import IS_HIDING, IS_STILL, IS_VEHICLE, MaskMap, lowest_row, shifted_cells
 from uc_evt_bench.hievt.search import SearchReflexes, turn_command_deg
 from uc_evt_bench.planned_oracle import segment_distance
 from uc_evt_bench.world.navigation import SnappingPathPlanner
@@ -372,9 +372,9 @@ class CarDepthMap(MaskMap):
         size = mask.shape[0]
         _, depth, slope = self._rays
         codes = mask[size // 2:, :, 1]
-        still = _lowest_row(IS_STILL[codes], size)
-        vehicle = _lowest_row(IS_VEHICLE[codes], size)
-        hiding = _lowest_row(IS_HIDING[codes] | np.all(mask[size // 2:] == 255, axis=-1), size)
+        still = lowest_row(IS_STILL[codes], size)
+        vehicle = lowest_row(IS_VEHICLE[codes], size)
+        hiding = lowest_row(IS_HIDING[codes] | np.all(mask[size // 2:] == 255, axis=-1), size)
         faces = np.nonzero((vehicle >= 0) & (vehicle == hiding) & (vehicle > still) & (vehicle < size - 1))[0]
         level = np.minimum(depth[vehicle[faces]], self.MAX_RANGE_M)
         body = level * self._body_scale()

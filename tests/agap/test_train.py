@@ -251,6 +251,11 @@ def test_a_run_trains_on_several_datasets_and_records_them(tmp_path, tiny_root):
         train(_cfg(tmp_path, "both", dataset_id=ids[0], datasets_root=str(tmp_path), updates=4), progress=False)
 
 
+def test_a_count_given_as_true_is_refused():
+    with pytest.raises(ValueError, match="updates must be an int >= 1, got True"):
+        TrainConfig(updates=True)
+
+
 def test_dataset_ids_are_checked_and_one_stays_a_string():
     assert parse_args(["--dataset-id", "a/b-v0"]).dataset_id == "a/b-v0"
     assert parse_args(["--dataset-id", "a/b-v0", "c/d-v0"]).dataset_id == ("a/b-v0", "c/d-v0")
@@ -307,6 +312,7 @@ def test_a_terminated_training_command_says_what_it_kept_and_exits_143(tmp_path,
 @pytest.mark.parametrize("argv, message", [
     (["--updates", "0"], "error: updates must be an int >= 1, got 0"),
     (["--eval-every", "-1"], "error: eval_every must be an int >= 0, got -1"),
+    (["--checkpoint-every", "0"], "error: checkpoint_every must be an int >= 1, got 0"),
     (["--dataset-id", "nowhere/none-v0"], "error: no dataset nowhere/none-v0 in "),
 ])
 def test_bad_training_arguments_exit_2_saying_what_was_expected(tmp_path, capsys, argv, message):

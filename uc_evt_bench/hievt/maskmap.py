@@ -99,9 +99,9 @@ class MaskMap:
             depth = depth * (self.camera_height_m / CAMERA_HEIGHT_M)
         below = slice(size // 2, size)
         codes = mask[below, :, 1]
-        still_row = _lowest_row(IS_STILL[codes], size)
-        hiding_row = _lowest_row(IS_HIDING[codes] | np.all(mask[below] == 255, axis=-1), size)
-        self._mark_vehicles(_lowest_row(IS_VEHICLE[codes], size), depth, slope, size)
+        still_row = lowest_row(IS_STILL[codes], size)
+        hiding_row = lowest_row(IS_HIDING[codes] | np.all(mask[below] == 255, axis=-1), size)
+        self._mark_vehicles(lowest_row(IS_VEHICLE[codes], size), depth, slope, size)
         foot = (still_row >= 0) & (still_row > hiding_row)  # an obstacle's foot, nearer than anything hiding it
         seen = still_row != size - 1  # in the bottom row it is nearer than the floor in view: depth unknown
         # The floor in view: below a foot up to the next row's depth, else up to what hides it, else to range.
@@ -202,7 +202,7 @@ def shifted_cells(cells: np.ndarray, di: int, dj: int) -> np.ndarray:
     return out
 
 
-def _lowest_row(pixels: np.ndarray, size: int) -> np.ndarray:
+def lowest_row(pixels: np.ndarray, size: int) -> np.ndarray:
     """Per column of the lower half ``pixels``, the image row of its lowest True pixel, or -1."""
     lowest = pixels.shape[0] - 1 - np.argmax(pixels[::-1], axis=0)
     return np.where(pixels.any(axis=0), lowest + size - pixels.shape[0], -1)

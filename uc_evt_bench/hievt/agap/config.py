@@ -127,12 +127,12 @@ class TrainConfig:
             raise ValueError(f"dataset_id must be a Minari dataset id or a list of them, got {self.dataset_id!r}")
         if len(set(ids)) != len(ids):
             raise ValueError(f"dataset_id lists a dataset twice: {list(ids)}")
-        for name in ("updates", "log_every", "eval_episodes", "eval_max_steps", "checkpoint_every", "threads"):
-            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
-                raise ValueError(f"{name} must be an int >= 1, got {getattr(self, name)!r}")
-        for name in ("eval_every", "snapshot_every", "seed"):
-            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 0):
-                raise ValueError(f"{name} must be an int >= 0, got {getattr(self, name)!r}")
+        for least, names in ((1, ("updates", "log_every", "eval_episodes", "eval_max_steps", "checkpoint_every",
+                                  "threads")), (0, ("eval_every", "snapshot_every", "seed"))):
+            for name in names:
+                value = getattr(self, name)
+                if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                    raise ValueError(f"{name} must be an int >= {least}, got {value!r}")
         # one id stays a string, so runs and policy files from before several were allowed compare equal
         object.__setattr__(self, "dataset_id", ids[0] if len(ids) == 1 else ids)
 
