@@ -25,13 +25,13 @@ import numpy as np
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.agents.protocol import observes_rgb
 from uc_evt_bench.envs.tracking_env import DT_S
-from uc_evt_bench.jsonfile import read_json, write_json
+from uc_evt_bench.jsonfile import write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.episode import Clock, check_env_arguments, make_env, run_episode
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, EpisodeJob, make_jobs, parse_env_kwargs
-from uc_evt_bench.runner.results import record_id
+from uc_evt_bench.runner.results import read_results, record_id
 
 FPS = round(1 / DT_S)  # one video frame per env step: real time
 
@@ -188,10 +188,9 @@ def main(argv: list[str] | None = None) -> int:
         stored = {}
         if args.results:
             try:
-                stored = {record_id(r): r for r in read_json(args.results)["episodes"]}
-            except (OSError, ValueError, KeyError, TypeError) as e:
-                raise ValueError(f"--results {args.results}: not a results file of python -m uc_evt_bench.run "
-                                 f"({e})") from None
+                stored = {record_id(r): r for r in read_results(args.results)["episodes"]}
+            except ValueError as e:
+                raise ValueError(f"--results {e}") from None
     except (AgentLoadError, ValueError, ImportError) as e:  # bad input: what was expected
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -40,6 +40,7 @@ def test_the_markdown_table_has_a_row_per_file_and_leaves_a_cell_it_lacks_empty(
 
 
 def test_the_table_command_prints_files_and_names_one_that_is_no_results_file(tmp_path, capsys):
+    import gzip
     import json
 
     from uc_evt_bench.runner.table import main
@@ -50,4 +51,9 @@ def test_the_table_command_prints_files_and_names_one_that_is_no_results_file(tm
     assert main([str(good)]) == 0
     assert "| hievt | 255/429/0.70 | 100/200/0.50 |" in capsys.readouterr().out
     assert main([str(good), str(bad)]) == 2
-    assert f"error: {bad}: not a results file of python -m uc_evt_bench.run (no 'aggregates')" in capsys.readouterr().err
+    assert f"error: {bad}: not a results file of python -m uc_evt_bench.run (no 'agent', 'aggregates')" in \
+        capsys.readouterr().err
+    cut = tmp_path / "cut.json.gz"  # a truncated gzip file reads as EOFError, not OSError
+    cut.write_bytes(gzip.compress(good.read_bytes())[:40])
+    assert main([str(cut)]) == 2
+    assert f"error: {cut}: not a results file of python -m uc_evt_bench.run (" in capsys.readouterr().err

@@ -29,10 +29,9 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 
 from uc_evt_bench import registry
-from uc_evt_bench.jsonfile import READ_ERRORS, read_json
 from uc_evt_bench.leaderboard.tables import short
 from uc_evt_bench.runner.metrics import bootstrap_ci, condition_key, successes
-from uc_evt_bench.runner.results import record_id
+from uc_evt_bench.runner.results import read_results, record_id
 
 ALL = "all"  # the row that pools every cell
 UNSEEN = "unseen"  # the row that pools the unseen scenes' cells, when the files hold several and more
@@ -82,9 +81,11 @@ def pooled_episodes(paths: Iterable[str | Path]) -> dict[str, dict[tuple, dict]]
     for arg in paths:
         path, label = labelled(arg)
         try:
-            doc = read_json(path)
+            doc = read_results(path)
             spec, records = label or doc["agent"]["spec"], doc["episodes"]
-        except (*READ_ERRORS, KeyError, TypeError) as e:
+        except ValueError as e:
+            raise CompareError(str(e)) from None
+        except (KeyError, TypeError) as e:  # an agent without its spec
             raise CompareError(f"{path}: not a results file of python -m uc_evt_bench.run ({e})") from None
         mine = agents.setdefault(spec, {})
         for r in records:

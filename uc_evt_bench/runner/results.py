@@ -81,6 +81,20 @@ def package_versions() -> dict[str, str | None]:
     return out
 
 
+def read_results(path: str | Path, needs: tuple[str, ...] = ("agent", "episodes")) -> dict:
+    """A results file of ``python -m uc_evt_bench.run`` (plain or gzip-compressed), read whole; a ``ValueError``
+    naming it where it cannot be read or lacks one of the keys ``needs``."""
+    what = f"{path}: not a results file of python -m uc_evt_bench.run"
+    try:
+        doc = read_json(path)
+    except READ_ERRORS as e:
+        raise ValueError(f"{what} ({e})") from None
+    missing = [key for key in needs if not isinstance(doc, dict) or key not in doc]
+    if missing:
+        raise ValueError(f"{what} (no {', '.join(map(repr, missing))})")
+    return doc
+
+
 def record_id(record: dict) -> tuple[str, str, int]:
     return (record["env_id"], record["condition"], int(record["seed"]))
 

@@ -58,21 +58,16 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
     import sys
 
-    from uc_evt_bench.jsonfile import read_json
+    from uc_evt_bench.runner.results import read_results
 
     p = argparse.ArgumentParser(prog="python -m uc_evt_bench.runner.table",
                                 description="results files of python -m uc_evt_bench.run as one Markdown table")
     p.add_argument("files", nargs="+", help="results files (.json or .json.gz)")
-    docs = []
-    for path in p.parse_args(argv).files:
-        try:
-            doc = read_json(path)
-            if not isinstance(doc, dict) or "aggregates" not in doc:
-                raise ValueError("no 'aggregates'")
-        except (OSError, ValueError) as e:
-            print(f"error: {path}: not a results file of python -m uc_evt_bench.run ({e})", file=sys.stderr)
-            return 2
-        docs.append(doc)
+    try:
+        docs = [read_results(path, needs=("agent", "aggregates")) for path in p.parse_args(argv).files]
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     print(markdown_table(docs))
     return 0
 
