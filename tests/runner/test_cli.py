@@ -19,9 +19,12 @@ import numpy as np
 
 class Crashes:
     def reset(self, seed=None):
-        self.seed = seed
+        self.seed, self.calls = seed, 0
 
     def act(self, observation):
+        self.calls += 1
+        if os.environ.get("CRASH_MODE") == "nan" and self.seed == 1000001 and self.calls == 4:
+            return [float("nan"), 0.0]
         if os.environ.get("CRASH_MODE") == "raise" and self.seed == 1000002:
             raise RuntimeError("my tracker broke")
         if os.environ.get("CRASH_MODE") == "exit" and self.seed == 1000004:
@@ -127,6 +130,19 @@ def test_agent_exception_names_the_agent_and_keeps_finished_episodes(tmp_path):
     assert f"agent '{path}:Crashes' raised RuntimeError: my tracker broke in act() at step 0" in proc.stderr
     assert "seed 1000002" in proc.stderr and "rerun the same command to resume" in proc.stderr
     assert [r["seed"] for r in load(out)["episodes"]] == [1000000, 1000001]
+
+
+def test_agent_returning_no_action_names_the_episode_and_step(tmp_path):
+    path = tmp_path / "crashes.py"
+    path.write_text(CRASHING)
+    out = tmp_path / "r.json"
+    proc = run_cli("--agent", f"{path}:Crashes", "--episodes", "3", "--workers", "1", "--scenes", "FlexibleRoom",
+                   "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path, CRASH_MODE="nan")
+    assert proc.returncode == 1
+    # the fourth act() of the second episode: steps 0, 1 and 2 were played
+    assert (f"agent '{path}:Crashes' returned [nan, 0.0] in act() at step 3 of UCEVT-FlexibleRoom-v0 [default] "
+            "seed 1000001; an action is 2 finite numbers") in proc.stderr
+    assert [r["seed"] for r in load(out)["episodes"]] == [1000000]
 
 
 def test_dead_worker_keeps_finished_episodes_and_resume_completes(tmp_path):

@@ -82,14 +82,15 @@ def check_env_arguments(jobs: Sequence[EpisodeJob]) -> None:
                     from None
 
 
-def _checked(action: Any, agent_name: str) -> np.ndarray:
+def _checked(action: Any, agent_name: str, step: str) -> np.ndarray:
+    """``action`` as the env's float32 pair, or an AgentError naming the agent, the episode and the step."""
     try:
         a = np.asarray(action, dtype=np.float32)
     except (TypeError, ValueError):
         a = None
     if a is None or a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise AgentError(f"agent {agent_name!r} returned {action!r}; an action is 2 finite numbers "
-                         "[linear, angular] in [-1, 1]")
+        raise AgentError(f"agent {agent_name!r} returned {action!r} in act() at {step}; an action is 2 finite "
+                         "numbers [linear, angular] in [-1, 1]")
     return a
 
 
@@ -123,7 +124,7 @@ def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, cloc
             raise AgentError(f"agent {agent_name!r} raised {type(e).__name__}: {e} in act() at step {length} of "
                              f"{where}\n{traceback.format_exc()}") from None
         act_s.append(time.perf_counter() - t0)
-        action = _checked(raw, agent_name)
+        action = _checked(raw, agent_name, f"step {length} of {where}")
         decisions += 1
         lag = act_s[-1] if clock.realtime else clock.latency_s if clock.latency_s is not None else 0.0
         for _ in range(stale_steps(lag)):
