@@ -120,29 +120,22 @@ def test_resume_with_other_settings_is_refused(tmp_path):
     assert proc.returncode == 2 and "different 'run'" in proc.stderr and "--overwrite" in proc.stderr
 
 
-def test_agent_exception_names_the_agent_and_keeps_finished_episodes(tmp_path):
-    path = tmp_path / "crashes.py"
-    path.write_text(CRASHING)
-    out = tmp_path / "r.json"
-    proc = run_cli("--agent", f"{path}:Crashes", "--episodes", "4", "--workers", "1", "--scenes", "FlexibleRoom",
-                   "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path, CRASH_MODE="raise")
-    assert proc.returncode == 1
-    assert f"agent '{path}:Crashes' raised RuntimeError: my tracker broke in act() at step 0" in proc.stderr
-    assert "seed 1000002" in proc.stderr and "rerun the same command to resume" in proc.stderr
-    assert [r["seed"] for r in load(out)["episodes"]] == [1000000, 1000001]
-
-
-def test_agent_returning_no_action_names_the_episode_and_step(tmp_path):
-    path = tmp_path / "crashes.py"
-    path.write_text(CRASHING)
-    out = tmp_path / "r.json"
-    proc = run_cli("--agent", f"{path}:Crashes", "--episodes", "3", "--workers", "1", "--scenes", "FlexibleRoom",
-                   "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path, CRASH_MODE="nan")
-    assert proc.returncode == 1
+@pytest.mark.parametrize("mode, episodes, message, kept", [
+    ("raise", 4, "raised RuntimeError: my tracker broke in act() at step 0 of UCEVT-FlexibleRoom-v0 [default] seed "
+                 "1000002", [1000000, 1000001]),
     # the fourth act() of the second episode: steps 0, 1 and 2 were played
-    assert (f"agent '{path}:Crashes' returned [nan, 0.0] in act() at step 3 of UCEVT-FlexibleRoom-v0 [default] "
-            "seed 1000001; an action is 2 finite numbers") in proc.stderr
-    assert [r["seed"] for r in load(out)["episodes"]] == [1000000]
+    ("nan", 3, "returned [nan, 0.0] in act() at step 3 of UCEVT-FlexibleRoom-v0 [default] seed 1000001; an action is "
+               "2 finite numbers", [1000000]),
+])
+def test_failing_agent_names_the_episode_and_step_and_keeps_finished_episodes(tmp_path, mode, episodes, message, kept):
+    path = tmp_path / "crashes.py"
+    path.write_text(CRASHING)
+    out = tmp_path / "r.json"
+    proc = run_cli("--agent", f"{path}:Crashes", "--episodes", str(episodes), "--workers", "1", "--scenes",
+                   "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path, CRASH_MODE=mode)
+    assert proc.returncode == 1
+    assert f"agent '{path}:Crashes' {message}" in proc.stderr and "rerun the same command to resume" in proc.stderr
+    assert [r["seed"] for r in load(out)["episodes"]] == kept
 
 
 def test_dead_worker_keeps_finished_episodes_and_resume_completes(tmp_path):
