@@ -1,8 +1,10 @@
 """Measure how the mask's target box compares with ``polar_to_bbox`` while the oracle follows the target.
 
 Prints the median ratio of measured to predicted box width and height; the
-geometry's PERSON_WIDTH_M is the reference width times the width ratio.
-Usage: python scripts/calibrate_geometry.py [--episodes 4] [--size 128]
+geometry's PERSON_WIDTH_M is the reference width times the width ratio. Each episode has one target, one of the
+18 humanoids, so a few episodes measure a few people: 4 gave width ratios from 1.006 to 1.172 as the draws
+changed (session 38), hence 40 by default (about 4 minutes).
+Usage: python scripts/calibrate_geometry.py [--episodes 40] [--size 128]
 """
 
 import argparse
@@ -17,7 +19,7 @@ from uc_evt_bench.oracle import StatePIDOracle
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--episodes", type=int, default=4)
+    ap.add_argument("--episodes", type=int, default=40)
     ap.add_argument("--size", type=int, default=128)
     args = ap.parse_args()
     env = gym.make("UCEVT-FlexibleRoom-v0", obs_size=args.size, distractors=0)
