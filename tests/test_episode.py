@@ -2,6 +2,7 @@
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -154,8 +155,12 @@ def test_a_speed_range_draws_each_episodes_speed_within_it(make_env):
     ({"max_steps": 0}, r"max_steps must be an int >= 1 steps, got 0"),
     ({"max_steps": 2.5}, r"max_steps must be an int >= 1 steps, got 2.5"),
     ({"max_steps": 3}, r"n_switches must be an int in \[0, max_steps = 3\), got 4"),
-    ({"distractors": -1}, r"distractors must be None \(the scene's count\) or an int >= 0, got -1"),
-    ({"distractors": 18}, r"distractors must be at most 17 \(one appearance each\), got 18"),
+    ({"distractors": -1}, r"distractors must be None \(the scene's count\) or an int in \[0, 17\] \(one appearance "
+                          r"each\), got -1"),
+    ({"distractors": 18}, r"distractors must be None \(the scene's count\) or an int in \[0, 17\] \(one appearance "
+                          r"each\), got 18"),
+    ({"obs_size": 15}, r"obs_size must be an int in \[16, 1024\] pixels, got 15"),
+    ({"relative_share": "a"}, r"relative_share must be in \[0, 1\], got 'a'"),
     ({"theta_max_deg": -5}, r"theta_max_deg must be a number in \(0, 180\] degrees, got -5"),
     ({"theta_max_deg": float("nan")}, r"theta_max_deg must be a number in \(0, 180\] degrees, got nan"),
     ({"layout_seed": "x"}, r"layout_seed must be an int >= 0, got 'x'"),
@@ -164,7 +169,39 @@ def test_a_speed_range_draws_each_episodes_speed_within_it(make_env):
 ])
 def test_an_argument_out_of_its_range_is_named_with_the_range(make_env, kwargs, message):
     with pytest.raises(ValueError, match=message):
-        make_env(**kwargs).reset(seed=0)  # distractors' bound is the appearances', checked at reset
+        make_env(**kwargs)  # at make, before any reset
+
+
+def test_a_numpy_int_is_an_int(make_env):
+    env = make_env(obs_size=np.int64(32), max_steps=np.int32(5), n_switches=np.int64(1))
+    obs, _ = env.reset(seed=0)
+    assert obs["mask"].shape == (32, 32, 3) and env.observation_space["mask"].shape == (32, 32, 3)
+
+
+def test_the_env_keeps_its_own_horizon_past_500_steps(make_env):
+    """No TimeLimit at 500 under gym.make: max_steps=510 plays 510 steps and says why it ended."""
+    from uc_evt_bench.oracle import StatePIDOracle
+
+    assert gym.spec("UCEVT-FlexibleRoom-v0").max_episode_steps is None
+    env, oracle = make_env(max_steps=510, target_speed_mps=0.5), StatePIDOracle()
+    obs, info = env.reset(seed=0)
+    oracle.reset()
+    for step in range(1, 511):
+        obs, _r, terminated, truncated, info = env.step(oracle.act(obs, info))
+        assert (terminated, truncated) == (False, step == 510)
+    assert info["end_reason"] == "max_steps" and info["step"] == 510
+
+
+def test_every_switch_fires_when_windows_are_two_steps_wide(make_env):
+    """9 switches in 20 steps: windows of 2 steps +- 0.67, where rounding alone put two switches on one step in 3 of
+    these 20 seeds, and every switch after such a pair was skipped."""
+    for seed in range(20):
+        env = make_env(max_steps=20, n_switches=9)
+        _, info = env.reset(seed=seed)
+        steps = [row[0] for row in info["schedule"]]
+        assert len(steps) == 10 and all(b > a for a, b in zip(steps, steps[1:])), steps
+        fired = [env.step(STILL)[4]["instruction_switched"] for _ in range(20)]
+        assert sum(fired) == 9 and [k + 1 for k, f in enumerate(fired) if f] == steps[1:]
 
 
 def test_an_unknown_argument_raises_type_error(make_env):
@@ -178,7 +215,7 @@ def test_an_env_check_names_what_the_env_takes_or_the_range_it_missed():
     check_env("UCEVT-FlexibleRoom-v0", {"max_steps": 30}, seed=0)  # good arguments: no error
     with pytest.raises(ValueError, match=r"the env takes no argument 'max_stepz'; it takes scene, obs_size, rgb, "):
         check_env("UCEVT-FlexibleRoom-v0", {"max_stepz": 30}, seed=0)
-    with pytest.raises(ValueError, match=r"distractors must be at most 17 \(one appearance each\), got 30"):
-        check_env("UCEVT-FlexibleRoom-v0", {"distractors": 30}, seed=0)  # found at reset
+    with pytest.raises(ValueError, match=r"distractors must be None \(the scene's count\) or an int in \[0, 17\]"):
+        check_env("UCEVT-FlexibleRoom-v0", {"distractors": 30}, seed=0)
     with pytest.raises(ValueError, match="Environment `UCEVT-Atlantis` doesn't exist"):
         check_env("UCEVT-Atlantis-v0", {}, seed=0)

@@ -19,7 +19,7 @@ def test_registry_table_tags_every_row_and_has_the_training_scene():
     assert set(env_ids("train")) | set(env_ids("unseen")) == set(IDS)
     # the board's order, which the tables and compare take from here: the training scene, then the unseen by name
     assert IDS == ["UCEVT-FlexibleRoom-v0"] + sorted(env_ids("unseen")) and IDS[1] == "UCEVT-BrassGardens-v0"
-    assert gym.spec("UCEVT-FlexibleRoom-v0").max_episode_steps == 500
+    assert gym.spec("UCEVT-FlexibleRoom-v0").max_episode_steps is None  # the env keeps its own horizon
 
 
 def test_namespaced_make_imports_the_package():

@@ -69,6 +69,18 @@ def test_switch_steps_are_spread_over_the_episode():
         assert abs(s - 100 * (k + 1)) <= 34
 
 
+def test_dense_switch_steps_are_strictly_increasing_and_sparse_ones_unchanged():
+    # 249 switches in 500 steps: windows of 2.0 steps +- 0.67, where rounding alone would put two on one step
+    steps = switch_steps(np.random.default_rng(0), 249, 500)
+    assert all(b > a for a, b in zip(steps, steps[1:])) and steps[0] >= 1 and steps[-1] <= 499
+    assert switch_steps(np.random.default_rng(0), 499, 500) == list(range(1, 500))  # one a step
+    for seed in range(50):  # the protocols' counts: the draws' own steps, pushed nowhere
+        for n in range(5):
+            rng, span = np.random.default_rng(seed), 500 / (n + 1)
+            drawn = [int(round(span * (k + 1) + rng.uniform(-span / 3, span / 3))) for k in range(n)]
+            assert switch_steps(np.random.default_rng(seed), n, 500) == drawn
+
+
 def test_four_switches_visit_each_goal_once_and_always_change_it():
     table = load_instructions()
     for seed in range(30):

@@ -10,7 +10,7 @@ import gymnasium as gym
 from uc_evt_bench.world.scene import SCENES_DIR
 
 ENTRY_POINT = "uc_evt_bench.envs.tracking_env:UCEVTEnv"
-MAX_EPISODE_STEPS = 500
+MAX_EPISODE_STEPS = 500  # the env's default max_steps: the horizon of every protocol
 VERSION = 0
 
 
@@ -43,5 +43,6 @@ def env_ids(split: str | None = None) -> list[str]:
 def register_all() -> None:
     for row in SCENES:
         if row.env_id not in gym.registry:
-            gym.register(id=row.env_id, entry_point=ENTRY_POINT, kwargs={"scene": row.scene},
-                         max_episode_steps=MAX_EPISODE_STEPS)
+            # No TimeLimit: the env keeps its own horizon (max_steps) and says why it ended; gymnasium's
+            # wrapper would cut a longer max_steps at 500 without an end_reason.
+            gym.register(id=row.env_id, entry_point=ENTRY_POINT, kwargs={"scene": row.scene})

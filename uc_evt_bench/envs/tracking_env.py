@@ -15,6 +15,7 @@ from uc_evt_bench.task import reward as rules
 from uc_evt_bench.task.instructions import InstructionSpace, load_instructions
 from uc_evt_bench.task.schedule import make_schedule
 from uc_evt_bench.world.camera import FAR_M
+from uc_evt_bench.world.humanoid import load_variants
 from uc_evt_bench.world.scene import SceneSpec, scene_file
 from uc_evt_bench.world.world import World
 
@@ -23,6 +24,7 @@ ANGULAR_SCALE_DPS = 30.0  # action[1] = 1 turns right at 30 deg/s
 DT_S = 0.1  # control period: 10 Hz, the authors' 10-FPS time dilation
 DEFAULT_TARGET_SPEED_MPS = (0.5, 1.0)  # drawn per episode unless fixed
 DISTRACTOR_SPEED_MPS = (0.5, 1.2)
+MAX_DISTRACTORS = len(load_variants()) - 1  # one appearance each, the target's included
 
 
 def _is_int(value) -> bool:
@@ -73,8 +75,8 @@ class UCEVTEnv(gym.Env):
     ## Action space
     ``Box(-1, 1, (2,), float32)``: ``[0]`` linear velocity × 100 cm/s (forward
     positive), ``[1]`` angular velocity × 30 °/s (positive turns right).
-    Values outside [-1, 1] are clipped; a NaN or a wrongly shaped action
-    raises ``ValueError``.
+    Values outside [-1, 1] are clipped; a NaN, an infinite value or a
+    wrongly shaped action raises ``ValueError``.
 
     ## Observation space
     ``Dict`` with
@@ -108,7 +110,8 @@ class UCEVTEnv(gym.Env):
     (scene fields; FlexibleRoom, where the dataset was collected, has
     none): people walk only where the tracker fits
     (``people_clearance_m`` 0.3), and one whose way the tracker blocks waits
-    ``people_give_way_s`` (1 s, else 2 s) and then takes a way that leads
+    ``people_give_way_s`` (1 s, else 2 s; the wait adds 0.1 s a step, and its
+    rounding makes the 1 s wait 11 steps, the 2 s one 20) and then takes a way that leads
     away from it; once the target has been out of the
     tracker's sight for ``target_waits_s`` (1 s) it stands still until it is
     seen again, unless it stands on a road (a car would wait for it); and
@@ -121,7 +124,9 @@ class UCEVTEnv(gym.Env):
       more than 50 consecutive steps (visible = target pixels in the mask,
       |theta| ≤ 45° and rho ≤ 750 cm);
     - terminated, ``end_reason="collision"``: rho < 100 cm with |theta| ≤ 45°;
-    - truncated, ``end_reason="max_steps"``: after ``max_steps`` (500) steps.
+    - truncated, ``end_reason="max_steps"``: after ``max_steps`` (500) steps
+      (the env keeps its own horizon: the ids are registered without
+      gymnasium's ``TimeLimit``, so ``gym.make(id, max_steps=600)`` runs 600).
 
     ``info`` every step: ``rho``, ``theta``, ``goal_rho``, ``goal_theta`` (the
     goal of the returned instruction), ``target_bbox`` (normalised cx, cy, w, h
@@ -143,9 +148,10 @@ class UCEVTEnv(gym.Env):
     scenes' user and people, ``uc_evt_bench.world.scene.USER_MODELS``).
     Unknown arguments raise ``TypeError``; a value out of its range raises
     ``ValueError`` naming the range: ``obs_size`` an int in [16, 1024],
-    ``max_steps`` an int ≥ 1, ``n_switches`` an int in [0, max_steps),
-    ``distractors`` an int in [0, 17] (one appearance each), ``theta_max_deg``
-    in (0, 180], ``layout_seed`` an int ≥ 0, ``rgb``, ``depth`` and
+    ``max_steps`` an int ≥ 1, ``n_switches`` an int in [0, max_steps) (each
+    switch on its own step), ``distractors`` an int in [0, 17] (one appearance
+    each), ``theta_max_deg`` in (0, 180], ``layout_seed`` an int ≥ 0,
+    ``relative_share`` a number in [0, 1], ``rgb``, ``depth`` and
     ``randomise`` booleans.
 
     ## Registered ids
@@ -162,7 +168,11 @@ class UCEVTEnv(gym.Env):
       ignore someone beside their rear half, and a tracker that drives out of
       a car that came onto it; 2026-12-14, later: the target that paces a
       follower more than 2.5 m behind, and people who give way); each time
-      every leaderboard entry's unseen episodes were re-run.
+      every leaderboard entry's unseen episodes were re-run. Session 38 fixed,
+      within v0, arguments no protocol uses: ``max_steps`` above 500 (cut at
+      500 by gymnasium's ``TimeLimit``), ``n_switches`` above about a third of
+      ``max_steps`` (two switches could round onto one step, and every later
+      one was skipped); every default and protocol episode is unchanged.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -176,14 +186,16 @@ class UCEVTEnv(gym.Env):
         spec = (scene if isinstance(scene, SceneSpec) else SceneSpec.load(scene_file(scene))).with_user(user)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not (isinstance(obs_size, int) and 16 <= obs_size <= 1024):
+        if not (_is_int(obs_size) and 16 <= obs_size <= 1024):
             raise ValueError(f"obs_size must be an int in [16, 1024] pixels, got {obs_size!r}")
+        obs_size = int(obs_size)  # a numpy int too, for the spaces' shapes
         if not (_is_int(max_steps) and max_steps >= 1):
             raise ValueError(f"max_steps must be an int >= 1 steps, got {max_steps!r}")
         if not (_is_int(n_switches) and 0 <= n_switches < max_steps):
             raise ValueError(f"n_switches must be an int in [0, max_steps = {max_steps}), got {n_switches!r}")
-        if not (distractors is None or (_is_int(distractors) and distractors >= 0)):
-            raise ValueError(f"distractors must be None (the scene's count) or an int >= 0, got {distractors!r}")
+        if not (distractors is None or (_is_int(distractors) and 0 <= distractors <= MAX_DISTRACTORS)):
+            raise ValueError(f"distractors must be None (the scene's count) or an int in [0, {MAX_DISTRACTORS}] "
+                             f"(one appearance each), got {distractors!r}")
         if not (_is_real(theta_max_deg) and 0.0 < theta_max_deg <= 180.0):
             raise ValueError(f"theta_max_deg must be a number in (0, 180] degrees, got {theta_max_deg!r}")
         if not (_is_int(layout_seed) and layout_seed >= 0):
@@ -192,11 +204,11 @@ class UCEVTEnv(gym.Env):
             if not (isinstance(flag, (bool, np.bool_)) or (flag is None and name == "randomise")):
                 raise ValueError(f"{name} must be True or False{' or None' if name == 'randomise' else ''}, "
                                  f"got {flag!r}")
-        if not 0.0 <= relative_share <= 1.0:
+        if not (_is_real(relative_share) and 0.0 <= relative_share <= 1.0):
             raise ValueError(f"relative_share must be in [0, 1], got {relative_share!r}")
         target_speed_mps = _speed_range(target_speed_mps)
         self.spec_scene, self.render_mode = spec, render_mode
-        self.obs_size, self.n_switches, self.relative_share = obs_size, n_switches, relative_share
+        self.obs_size, self.n_switches, self.relative_share = obs_size, n_switches, float(relative_share)
         self.distractors = spec.distractors if distractors is None else int(distractors)
         self.target_speed_mps, self.layout_seed = target_speed_mps, layout_seed
         self.randomise = spec.randomise_by_default if randomise is None else bool(randomise)

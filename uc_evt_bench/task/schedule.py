@@ -20,10 +20,17 @@ class ScheduledInstruction:
 
 
 def switch_steps(rng: np.random.Generator, n_switches: int, episode_steps: int) -> list[int]:
-    """N switch steps, one in each of N evenly spaced windows, so switches never bunch up."""
+    """N switch steps, one in each of N evenly spaced windows, so switches never bunch up; strictly increasing
+    within [1, episode_steps) for any N < episode_steps."""
     span = episode_steps / (n_switches + 1)
     jitter = span / 3
-    return [int(round(span * (k + 1) + rng.uniform(-jitter, jitter))) for k in range(n_switches)]
+    steps = [int(round(span * (k + 1) + rng.uniform(-jitter, jitter))) for k in range(n_switches)]
+    # Windows under 3 steps wide can round two switches onto one step (the env fires one switch a step). Pushing
+    # a step one past its predecessor changes nothing where windows are wider, and stays below episode_steps:
+    # the last window's step is at most episode_steps - 2 span / 3 + 0.5, and span >= 1.
+    for k in range(1, n_switches):
+        steps[k] = max(steps[k], steps[k - 1] + 1)
+    return steps
 
 
 def make_schedule(rng: np.random.Generator, instructions: tuple[Instruction, ...], n_switches: int,
