@@ -86,6 +86,33 @@ def test_parallel_workers_write_the_same_episodes_in_order(tiny_root, tiny, tmp_
             assert np.array_equal(ours.observations["mask"], theirs.observations["mask"])
 
 
+def test_a_failure_inside_collection_keeps_its_traceback_rather_than_reading_as_bad_input(tmp_path, monkeypatch):
+    from uc_evt_bench.data import collect as collect_module
+
+    def broken(*args, **kwargs):
+        raise ValueError("a bug deep in an episode")
+
+    monkeypatch.setattr(collect_module, "collect", broken)
+    with pytest.raises(ValueError, match="a bug deep"):  # not SystemExit(2) with "error: ..."
+        collect_module.main(["--steps", "10", "--root", str(tmp_path), "--no-progress"])
+
+
+def test_a_dataset_without_its_collection_settings_is_refused_by_name(tmp_path, tiny_root):
+    """A collection killed between creating the dataset and writing its settings leaves one without them."""
+    import json
+    import shutil
+
+    shutil.copytree(tiny_root, tmp_path / "root")
+    meta = tmp_path / "root" / "test" / "flexibleroom" / "tiny-v0" / "data" / "metadata.json"
+    kept = {k: v for k, v in json.loads(meta.read_text()).items() if k != "uc_evt_collection"}
+    meta.write_text(json.dumps(kept))
+    with datasets_root(tmp_path / "root"):
+        ds = minari.load_dataset("test/flexibleroom/tiny-v0")
+        with pytest.raises(ValueError, match=r"dataset test/flexibleroom/tiny-v0 holds no collection settings "
+                                             r"\(uc_evt_collection\): .* delete .*tiny-v0 and collect again"):
+            collection_config(ds)
+
+
 def test_the_command_line_draws_the_targets_speed_up_to_2_m_s_under_the_users_env_kwargs(tmp_path, capsys):
     from uc_evt_bench.data import collect as collect_module
 

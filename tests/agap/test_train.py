@@ -21,7 +21,7 @@ from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy, load_policy
 from uc_evt_bench.hievt.agap.replay import OfflineData
-from uc_evt_bench.hievt.agap.train import load_data, parse_args, this_machine, train
+from uc_evt_bench.hievt.agap.train import LOSS_KEYS, TrainingRefused, load_data, parse_args, this_machine, train
 from uc_evt_bench.runner.results import cpu_kind
 
 REPO = Path(__file__).resolve().parents[2]
@@ -290,6 +290,46 @@ def test_ctrl_c_inside_an_update_keeps_it_and_the_resumed_run_goes_on_exactly(tm
         assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 3, 4, 6]
 
 
+class HardKill(Exception):
+    """Stands for a kill -9 or an out-of-memory end: no handler of the trainer's runs."""
+
+
+def test_a_run_killed_hard_resumes_to_the_same_log_and_snapshots(tmp_path, data, monkeypatch):
+    # Rows every 3 updates, checkpoints every 2, a snapshot at 4: killed inside update 5, the checkpoint holds
+    # update 4, whose loss the next row (6) must still average in (before session 38 it was lost: a third too low).
+    kw = dict(updates=6, log_every=3, checkpoint_every=2, snapshot_every=4)
+    straight = train(_cfg(tmp_path, "straight", **kw), data=data, progress=False)
+    real_update, calls = CQLSAC.update, []
+
+    def killed_in_update_5(algo, batch):
+        calls.append(1)
+        if len(calls) == 5:
+            raise HardKill
+        return real_update(algo, batch)
+
+    monkeypatch.setattr(CQLSAC, "update", killed_in_update_5)
+    with pytest.raises(HardKill):
+        train(_cfg(tmp_path, "killed", **kw), data=data, progress=False)
+    monkeypatch.setattr(CQLSAC, "update", real_update)
+    run = tmp_path / "killed"
+    assert torch.load(run / "checkpoint.pt", weights_only=True)["update"] == 4 and (run / "policy_4.pt").exists()
+    train(_cfg(tmp_path, "killed", **kw), data=data, progress=False)
+    _assert_same_networks(straight, run)
+    with open(straight / "log.csv", newline="") as f, open(run / "log.csv", newline="") as g:
+        rows, resumed = list(csv.DictReader(f)), list(csv.DictReader(g))
+    assert [int(r["update"]) for r in resumed] == [3, 6]
+    for key in LOSS_KEYS:  # row 6 is the mean of updates 4, 5 and 6 in both
+        assert [r[key] for r in resumed] == [r[key] for r in rows], key
+
+
+def test_a_run_resumed_on_a_changed_dataset_is_refused(tmp_path, data):
+    train(_cfg(tmp_path, "run", updates=2), data=data, progress=False)
+    grown = OfflineData.concatenate([data, data])  # as if the same id had been collected on
+    with pytest.raises(TrainingRefused, match=r"was trained on \{'episodes': (\d+), 'steps': (\d+)\}, the dataset "
+                                              r"now holds \{'episodes': "):
+        train(_cfg(tmp_path, "run", updates=4), data=grown, progress=False)
+
+
 def test_a_terminated_training_command_says_what_it_kept_and_exits_143(tmp_path, tiny_root):
     args = [sys.executable, "-m", "uc_evt_bench.hievt.train", "--datasets-root", str(tiny_root), "--dataset-id",
             "test/flexibleroom/tiny-v0", "--run-dir", str(tmp_path / "run"), "--updates", "100000", "--batch-size",
@@ -309,11 +349,23 @@ def test_a_terminated_training_command_says_what_it_kept_and_exits_143(tmp_path,
         assert int(list(csv.DictReader(f))[-1]["update"]) == update
 
 
+def test_a_failure_inside_training_keeps_its_traceback_rather_than_reading_as_bad_input(tmp_path, monkeypatch):
+    from uc_evt_bench.hievt.agap import train as train_module
+
+    def diverged(cfg):  # e.g. a policy gone to NaN, refused by the evaluation env
+        raise ValueError("action must be 2 finite numbers")
+
+    monkeypatch.setattr(train_module, "train", diverged)
+    with pytest.raises(ValueError, match="finite"):  # not SystemExit(2) with "error: ..."
+        train_module.main(["--run-dir", str(tmp_path / "run")])
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--updates", "0"], "error: updates must be an int >= 1, got 0"),
     (["--eval-every", "-1"], "error: eval_every must be an int >= 0, got -1"),
     (["--checkpoint-every", "0"], "error: checkpoint_every must be an int >= 1, got 0"),
     (["--dataset-id", "nowhere/none-v0"], "error: no dataset nowhere/none-v0 in "),
+    (["--learn-alpha", "on"], "argument --learn-alpha: expected true or false (1/0, yes/no), got 'on'"),
 ])
 def test_bad_training_arguments_exit_2_saying_what_was_expected(tmp_path, capsys, argv, message):
     from uc_evt_bench.hievt.agap.train import main

@@ -73,13 +73,16 @@ def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, 
             config: CollectConfig = CollectConfig(), progress: bool = True) -> minari.MinariDataset:
     """Grow (or create) the dataset until it holds at least ``steps`` steps; returns it."""
     if steps < 1 or workers < 1:
-        raise ValueError(f"steps and workers must be >= 1, got {steps!r}, {workers!r}")
-    config.check_env()
+        raise store.CollectionRefused(f"steps and workers must be >= 1, got {steps!r}, {workers!r}")
+    try:
+        config.check_env()
+    except ValueError as e:  # an env id or argument the env refuses
+        raise store.CollectionRefused(str(e)) from None
     wanted = json.loads(json.dumps(asdict(config)))
     with store.datasets_root(root):
         ds = minari.load_dataset(dataset_id) if store.dataset_exists(dataset_id) else None
         if ds is not None and _with_defaults(store.collection_config(ds)) != wanted:
-            raise ValueError(f"dataset {dataset_id!r} was collected with {store.collection_config(ds)}, not {wanted}: "
+            raise store.CollectionRefused(f"dataset {dataset_id!r} was collected with {store.collection_config(ds)}, not {wanted}: "
                              "choose another --dataset-id")
         done_steps = 0 if ds is None else ds.storage.total_steps
         next_id = 0 if ds is None else ds.storage.total_episodes
@@ -160,17 +163,24 @@ def main(argv: list[str] | None = None) -> None:
     try:
         config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **extra}, a.base_seed,
                                TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed, a.expert))
+    except ValueError as e:  # bad input: what was expected, no traceback
+        _refuse(e)
+    try:
         with sigterm_as_interrupt():
             ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
-    except ValueError as e:  # bad input: what was expected, no traceback
-        print(f"error: {e}", file=sys.stderr)
-        raise SystemExit(2) from None
+    except store.CollectionRefused as e:  # any other error is a failure: its traceback stays
+        _refuse(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the pool is shut down, the episodes written are kept
         print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; the episodes written so far are "
               f"kept in {a.dataset_id}; rerun the same command to resume.", file=sys.stderr)
         raise SystemExit(exit_code(e)) from None
     print(f"{a.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps, "
           f"{ds.storage.metadata.get('dataset_size')} MB at {ds.storage.data_path}")
+
+
+def _refuse(e: ValueError) -> None:
+    print(f"error: {e}", file=sys.stderr)
+    raise SystemExit(2) from None
 
 
 if __name__ == "__main__":

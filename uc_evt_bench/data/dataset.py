@@ -1,7 +1,8 @@
 """The Minari dataset: created from episode buffers (no DataCollector, so no jax), appended, loaded and replayed.
 
 Storage: Minari's ``parquet`` format with ``jpeg_encoding=False``, so masks are stored as raw uint8 arrays
-that parquet compresses losslessly (a mask is a few flat colours: ~1 KB a step instead of 12 KB raw).
+that parquet compresses losslessly (a mask is a few flat colours: 0.30 KB a step over session 16's 1.75 M steps,
+against 12 KB raw; a few hundred steps take about twice that a step).
 """
 
 from __future__ import annotations
@@ -63,7 +64,17 @@ def create_dataset(dataset_id: str, env_id: str, env_kwargs: dict, obs_size: int
     return ds
 
 
+class CollectionRefused(ValueError):
+    """A collection that cannot go on as asked (bad settings, a dataset collected otherwise or left without its
+    settings): the command-line says why and exits 2. Any other error is a failure and keeps its traceback."""
+
+
 def collection_config(ds: minari.MinariDataset) -> dict:
+    """The settings the dataset was collected with, which a resumed collection must repeat."""
+    if CONFIG_KEY not in ds.storage.metadata:  # created, then killed before its settings were written
+        raise CollectionRefused(f"dataset {ds.spec.dataset_id} holds no collection settings ({CONFIG_KEY}): it was not "
+                         f"written by uc_evt_bench.data.collect, or a collection was killed as it began; delete "
+                         f"{Path(ds.spec.data_path).parent} and collect again")
     return json.loads(ds.storage.metadata[CONFIG_KEY])
 
 

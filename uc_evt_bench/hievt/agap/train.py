@@ -5,8 +5,10 @@
 A run directory holds ``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything needed to resume),
 ``policy.pt`` (the inference policy) and ``policy_<update>.pt`` every ``--snapshot-every`` updates. Running
 again with the same ``--run-dir`` resumes from the checkpoint (``--updates`` may grow); the network, algorithm,
-dataset and seed must be those of the checkpoint. Ctrl-C or SIGTERM ends a run between two updates and writes
-the checkpoint first, so a resumed run goes on exactly as if it had not been stopped.
+dataset (its ids, episodes and steps) and seed must be those of the checkpoint. Ctrl-C or SIGTERM ends a run
+between two updates and writes the checkpoint first, so a resumed run goes on exactly as if it had not been
+stopped; a hard kill (kill -9, out of memory) loses only the updates since the last checkpoint, which the
+resumed run redoes to the same bits and the same log rows.
 """
 
 from __future__ import annotations
@@ -44,6 +46,11 @@ COLUMNS = ("update", "wall_s", *LOSS_KEYS, *EVAL_KEYS)
 MUST_MATCH = ("dataset_id", "seed", "agap", "cql")  # what a resumed run may not change
 
 
+class TrainingRefused(ValueError):
+    """The run cannot start as asked (no dataset, a checkpoint of another run, masks of another size): the
+    command-line says why and exits 2. Any other error is a failure and keeps its traceback."""
+
+
 def this_machine() -> dict:
     """What a run's numbers hang on beside its config: the same command rounds otherwise on another CPU kind
     (oneDNN, where torch runs the convolutions, picks its kernels by CPU; docs/agap.md, "The shipped weights")."""
@@ -56,13 +63,15 @@ def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
     with datasets_root(cfg.datasets_root):
         missing = [i for i in cfg.dataset_ids if not dataset_exists(i)]
         if missing:  # Minari's own error offers a download, which this benchmark's datasets never have
-            raise ValueError(f"no dataset {', '.join(missing)} in {minari.storage.get_dataset_path()}: make it with "
+            raise TrainingRefused(f"no dataset {', '.join(missing)} in {minari.storage.get_dataset_path()}: make it with "
                              f"python -m uc_evt_bench.data.collect --dataset-id {missing[0]} --steps N (docs/agap.md), "
                              "or point --datasets-root at the folder that holds it")
-        return OfflineData.concatenate([
-            OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward,
-                                    memory_input=cfg.agap.memory_input)
-            for i in cfg.dataset_ids])
+        parts = [OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward,
+                                         memory_input=cfg.agap.memory_input) for i in cfg.dataset_ids]
+    try:
+        return OfflineData.concatenate(parts)
+    except ValueError as e:  # datasets of different mask sizes
+        raise TrainingRefused(str(e)) from None
 
 
 def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = True) -> Path:
@@ -71,17 +80,25 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     run.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     algo, rng = CQLSAC(cfg.agap, cfg.cql, cfg.seed), np.random.default_rng(cfg.seed)
-    done, wall0, machines = 0, 0.0, []
+    done, wall0, machines, resumed = 0, 0.0, [], {}
     if (run / "checkpoint.pt").exists():
-        done, wall0, machines = _resume(run / "checkpoint.pt", cfg, algo, rng)
+        done, wall0, machines, resumed = _resume(run / "checkpoint.pt", cfg, algo, rng)
     here = this_machine()
     if not machines or machines[-1] != here:  # each machine the run trained on, in order
         machines = [*machines, here]
     data = data if data is not None else load_data(cfg, progress)
     if data.grey.shape[-1] != cfg.agap.obs_size:
-        raise ValueError(f"the dataset's masks are {data.grey.shape[-1]} px, the network expects {cfg.agap.obs_size}")
+        raise TrainingRefused(f"the dataset's masks are {data.grey.shape[-1]} px, the network expects "
+                              f"{cfg.agap.obs_size}")
+    held = _data_size(data)
+    if resumed.get("data", held) != held:  # the same id collected on, or another copy: other windows to sample
+        raise TrainingRefused(f"{run / 'checkpoint.pt'} was trained on {resumed['data']}, the dataset now holds "
+                              f"{held}; use another --run-dir")
     window = cfg.cql.burn_in + cfg.cql.seq_len  # transitions sampled per sequence
-    starts = data.sequence_starts(window)
+    try:
+        starts = data.sequence_starts(window)
+    except ValueError as e:  # no episode as long as a training window
+        raise TrainingRefused(str(e)) from None
     env = (gym.make(cfg.eval_env_id, max_steps=cfg.eval_max_steps, max_episode_steps=cfg.eval_max_steps)
            if cfg.eval_every else None)
     policy = AGAPPolicy(cfg.agap, algo.trunk, algo.actor)
@@ -89,16 +106,17 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     t0 = time.perf_counter() - wall0
     if done == 0 and cfg.eval_every:
         log.write({"update": 0, "wall_s": 0.0, **evaluate(env, policy.reset, policy.act, cfg.eval_episodes)})
-    sums: dict[str, float] = {}
+    sums: dict[str, float] = dict(resumed.get("log_sums", {}))  # the losses since the last log row
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
     saved = done  # the update checkpoint.pt holds
 
     def write_files(u: int, checkpoint: bool, snapshot: bool) -> None:
         policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}  # how the files were made
-        if checkpoint:
-            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines)
-        if snapshot:
+        if snapshot:  # first: a run killed between the two resumes past u and would never write it
             _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
+        if checkpoint:
+            _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines,
+                  {"data": held, "log_sums": {k: float(v) for k, v in sums.items()}})
 
     try:
         for u in range(done + 1, cfg.updates + 1):
@@ -150,27 +168,34 @@ def _log_row(log: _CSVLog, update: int, wall_s: float, sums: dict[str, float], s
     return row
 
 
-def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator) -> tuple[int, float, list]:
+def _data_size(data: OfflineData) -> dict:
+    """What a checkpoint records of its dataset, so that a resumed run samples the same windows."""
+    return {"episodes": int(len(data.episode_start)), "steps": int(len(data.action))}
+
+
+def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator) -> tuple[int, float, list, dict]:
     ck = torch.load(path, map_location="cpu", weights_only=True)
     if ck.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path} is not an AGAP checkpoint")
+        raise TrainingRefused(f"{path} is not an AGAP checkpoint")
     mine, theirs = cfg.to_dict(), TrainConfig.from_dict(ck["config"]).to_dict()  # fields added since: defaults
     changed = [k for k in MUST_MATCH if mine[k] != theirs[k]]
     if changed:
-        raise ValueError(f"{path} was trained with other {', '.join(changed)}: {[theirs[k] for k in changed]}; "
+        raise TrainingRefused(f"{path} was trained with other {', '.join(changed)}: {[theirs[k] for k in changed]}; "
                          "use another --run-dir")
     algo.load_state_dict(ck["algo"])
     rng.bit_generator.state = ck["rng"]
     torch.set_rng_state(ck["torch_rng"])
-    return int(ck["update"]), float(ck["wall_s"]), list(ck.get("machines", []))  # none before session 20
+    # machines: none before session 20; the dataset's size and the log's running sums: none before session 38
+    extra = {k: ck[k] for k in ("data", "log_sums") if k in ck}
+    return int(ck["update"]), float(ck["wall_s"]), list(ck.get("machines", [])), extra
 
 
 def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, update: int, wall_s: float,
-          machines: list) -> None:
+          machines: list, extra: dict) -> None:
     weights = policy.to_dict()
     ck = {"format": CHECKPOINT_FORMAT, "config": cfg.to_dict(), "update": update, "wall_s": wall_s,
           "machines": machines, "algo": algo.state_dict(), "rng": rng.bit_generator.state,
-          "torch_rng": torch.get_rng_state(), "policy": weights}
+          "torch_rng": torch.get_rng_state(), "policy": weights, **extra}
     for name, obj in (("checkpoint.pt", ck), ("policy.pt", weights)):
         _write_atomically(run, name, obj)
 
@@ -217,9 +242,17 @@ def _add_fields(p: argparse.ArgumentParser, cls, prefix: str = "") -> None:
                            help=f"one Minari dataset id, or several to train on together (default {f.default})")
             continue
         default = f.default
-        kind = {bool: lambda s: s.lower() in ("1", "true", "yes"), type(None): str}.get(type(default), type(default))
+        kind = {bool: _flag, type(None): str}.get(type(default), type(default))
         p.add_argument(f"--{prefix}{f.name.replace('_', '-')}", type=kind, default=default, dest=prefix + f.name,
                        help=f"(default {default})")
+
+
+def _flag(text: str) -> bool:
+    """A true/false option's value; anything else is refused rather than read as False."""
+    words = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False}
+    if text.lower() not in words:
+        raise argparse.ArgumentTypeError(f"expected true or false (1/0, yes/no), got {text!r}")
+    return words[text.lower()]
 
 
 def parse_args(argv: list[str] | None = None) -> TrainConfig:
@@ -241,7 +274,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with sigterm_as_interrupt():
             run = train(cfg)
-    except ValueError as e:
+    except TrainingRefused as e:
         _refuse(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
         checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
