@@ -256,6 +256,12 @@ def test_a_count_given_as_true_is_refused():
         TrainConfig(updates=True)
 
 
+def test_the_occlusion_augmentation_refuses_the_turned_memory_plane_it_would_misdraw():
+    with pytest.raises(ValueError, match="occlude_prob > 0 needs memory_input 'none' or 'last-seen'"):
+        TrainConfig(agap=AGAPConfig(memory_input="last-seen-turned"), cql=CQLConfig(occlude_prob=0.3))
+    TrainConfig(agap=AGAPConfig(memory_input="last-seen"), cql=CQLConfig(occlude_prob=0.3))  # the one it draws
+
+
 def test_dataset_ids_are_checked_and_one_stays_a_string():
     assert parse_args(["--dataset-id", "a/b-v0"]).dataset_id == "a/b-v0"
     assert parse_args(["--dataset-id", "a/b-v0", "c/d-v0"]).dataset_id == ("a/b-v0", "c/d-v0")

@@ -133,6 +133,10 @@ class TrainConfig:
                 value = getattr(self, name)
                 if isinstance(value, bool) or not isinstance(value, int) or value < least:
                     raise ValueError(f"{name} must be an int >= {least}, got {value!r}")
+        if self.cql.occlude_prob > 0 and self.agap.memory_input == "last-seen-turned":
+            # the augmentation carries the hidden target's last-seen box unturned (augment._carried_memory), where
+            # acting turns it with each turn command: training would read another plane than acting does
+            raise ValueError("occlude_prob > 0 needs memory_input 'none' or 'last-seen', not 'last-seen-turned'")
         # one id stays a string, so runs and policy files from before several were allowed compare equal
         object.__setattr__(self, "dataset_id", ids[0] if len(ids) == 1 else ids)
 
