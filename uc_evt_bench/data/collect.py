@@ -82,8 +82,8 @@ def collect(steps: int, workers: int = 1, dataset_id: str = DEFAULT_DATASET_ID, 
     with store.datasets_root(root):
         ds = minari.load_dataset(dataset_id) if store.dataset_exists(dataset_id) else None
         if ds is not None and _with_defaults(store.collection_config(ds)) != wanted:
-            raise store.CollectionRefused(f"dataset {dataset_id!r} was collected with {store.collection_config(ds)}, not {wanted}: "
-                             "choose another --dataset-id")
+            raise store.CollectionRefused(f"dataset {dataset_id!r} was collected with {store.collection_config(ds)}, "
+                                          f"not {wanted}: choose another --dataset-id")
         done_steps = 0 if ds is None else ds.storage.total_steps
         next_id = 0 if ds is None else ds.storage.total_episodes
         bar = tqdm(total=steps, initial=min(done_steps, steps), unit="step", desc="collect", disable=not progress,

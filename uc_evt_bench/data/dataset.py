@@ -72,9 +72,9 @@ class CollectionRefused(ValueError):
 def collection_config(ds: minari.MinariDataset) -> dict:
     """The settings the dataset was collected with, which a resumed collection must repeat."""
     if CONFIG_KEY not in ds.storage.metadata:  # created, then killed before its settings were written
-        raise CollectionRefused(f"dataset {ds.spec.dataset_id} holds no collection settings ({CONFIG_KEY}): it was not "
-                         f"written by uc_evt_bench.data.collect, or a collection was killed as it began; delete "
-                         f"{Path(ds.spec.data_path).parent} and collect again")
+        raise CollectionRefused(f"dataset {ds.spec.dataset_id} holds no collection settings ({CONFIG_KEY}): it was "
+                                f"not written by uc_evt_bench.data.collect, or a collection was killed as it began; "
+                                f"delete {Path(ds.spec.data_path).parent} and collect again")
     return json.loads(ds.storage.metadata[CONFIG_KEY])
 
 

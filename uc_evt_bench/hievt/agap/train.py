@@ -63,9 +63,9 @@ def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
     with datasets_root(cfg.datasets_root):
         missing = [i for i in cfg.dataset_ids if not dataset_exists(i)]
         if missing:  # Minari's own error offers a download, which this benchmark's datasets never have
-            raise TrainingRefused(f"no dataset {', '.join(missing)} in {minari.storage.get_dataset_path()}: make it with "
-                             f"python -m uc_evt_bench.data.collect --dataset-id {missing[0]} --steps N (docs/agap.md), "
-                             "or point --datasets-root at the folder that holds it")
+            raise TrainingRefused(f"no dataset {', '.join(missing)} in {minari.storage.get_dataset_path()}: make it "
+                                  f"with python -m uc_evt_bench.data.collect --dataset-id {missing[0]} --steps N "
+                                  "(docs/agap.md), or point --datasets-root at the folder that holds it")
         parts = [OfflineData.from_minari(minari.load_dataset(i), progress=progress, reward=cfg.cql.reward,
                                          memory_input=cfg.agap.memory_input) for i in cfg.dataset_ids]
     try:
@@ -180,8 +180,8 @@ def _resume(path: Path, cfg: TrainConfig, algo: CQLSAC, rng: np.random.Generator
     mine, theirs = cfg.to_dict(), TrainConfig.from_dict(ck["config"]).to_dict()  # fields added since: defaults
     changed = [k for k in MUST_MATCH if mine[k] != theirs[k]]
     if changed:
-        raise TrainingRefused(f"{path} was trained with other {', '.join(changed)}: {[theirs[k] for k in changed]}; "
-                         "use another --run-dir")
+        raise TrainingRefused(f"{path} was trained with other {', '.join(changed)}: "
+                              f"{[theirs[k] for k in changed]}; use another --run-dir")
     algo.load_state_dict(ck["algo"])
     rng.bit_generator.state = ck["rng"]
     torch.set_rng_state(ck["torch_rng"])
