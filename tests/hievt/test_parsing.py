@@ -37,6 +37,14 @@ def test_target_category_and_attributes(text, category, attributes):
     ("keep the person right in the middle", None, Component("absolute", 0.0)),  # "right" is not the side here
     ("get closer and keep him on the left", Component("relative", -150.0), Component("absolute", -20.0)),
     ("back off but keep the same direction", Component("relative", 150.0), Component("keep")),
+    # a negated keep or centre says nothing, and the clause's other cue stands (before session 38: AttributeError)
+    ("not in the center, move a bit closer", Component("relative", -90.0), None),
+    ("do not keep the same direction", None, None),
+    # a quantity starts a word, and a number word stands apart from its unit: "am" is no "a m" (100 cm)
+    ("I am on your left", None, Component("absolute", -20.0)),
+    ("someone steps in, keep left", None, Component("absolute", -20.0)),
+    ("stay 3m away", Component("absolute", 300.0), None),
+    ("move half a meter closer", Component("relative", -50.0), None),
 ])
 def test_spatial_meaning(text, rho, theta):
     meaning = parse_spatial(text, GR)

@@ -41,6 +41,23 @@ def test_failing_backend_keeps_the_goal_and_records_why(chat_server):
         assert "HTTP 500" in service.reasons[-1] and not service.last_result().accepted
 
 
+def test_an_aligner_that_answers_none_is_noted_and_the_service_goes_on():
+    class Silent:  # a custom aligner that returns nothing (before session 38 the worker thread died on it)
+        calls = 0
+
+        def align(self, instruction, box):
+            Silent.calls += 1
+            return None
+
+    with GoalService(Silent()) as service:
+        service.submit("move closer")
+        assert service.wait_idle(timeout_s=5)
+        service.submit("move back")
+        assert service.wait_idle(timeout_s=5) and Silent.calls == 2
+        assert service.reasons[-2:] == ("'move closer': aligner returned no answer",
+                                        "'move back': aligner returned no answer")
+
+
 def test_relative_instruction_without_a_box_applies_to_the_current_goal():
     aligner = SemanticSpatialGoalAligner(memory_bank=None)
     with GoalService(aligner) as service:

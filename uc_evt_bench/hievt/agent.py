@@ -64,6 +64,8 @@ class HIEVTAgent:
 
     def act(self, observation) -> np.ndarray:
         mask, text = observation["mask"], observation["instruction"]
+        # A switch is a new text (the agent reads no info): in the protocols consecutive texts always differ, but a
+        # relative instruction drawn twice in a row (relative_share > 0) moves the env's goal twice and this once
         if text != self._instruction:
             self._instruction = text
             current = self._goal if self._goal is not None else target_box(mask)

@@ -34,7 +34,9 @@ def corridor_spans(size: int, box) -> list[tuple[int, int, int]]:
         return []
     feet_depth = FOCAL * CAMERA_HEIGHT_M / (feet_row - 0.5)  # [m] along the optical axis
     feet_right = feet_depth * (cx - 0.5) / FOCAL  # [m], positive to the right
-    rows = np.arange(min(size - 1, int(feet_row * size)) + 1, size)  # below the feet (their own row is theirs)
+    # The box's bottom edge is one past the feet's last row (world.camera.box_of), so int(feet_row * size) is the
+    # first ground row below them; the + 1 leaves that row out too, as hievt-search-map's board entry was run
+    rows = np.arange(min(size - 1, int(feet_row * size)) + 1, size)
     depth = FOCAL * CAMERA_HEIGHT_M / ((rows + 0.5) / size - 0.5)
     keep = depth <= feet_depth
     rows, depth = rows[keep], depth[keep]

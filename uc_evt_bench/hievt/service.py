@@ -90,6 +90,7 @@ class GoalService:
                     return
                 seq, instruction, box = self._pending
                 self._pending, self._busy = None, True
+            reason = "aligner returned no answer"  # a custom aligner's None, which would otherwise end the thread
             try:
                 result = self._aligner.align(instruction, box)
             except Exception as exc:  # align() does not raise; this guards a custom aligner

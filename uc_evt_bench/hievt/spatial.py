@@ -32,7 +32,9 @@ _NUMBER_WORDS = {"a": 1, "an": 1, "one": 1, "two": 2, "three": 3, "four": 4, "fi
 _UNIT_CM = {"meter": 100, "meters": 100, "m": 100, "cm": 1, "feet": 30.48, "foot": 30.48, "ft": 30.48,
             "step": 75, "steps": 75, "pace": 75, "paces": 75, "yard": 91.44, "yards": 91.44}
 _NUM = r"(\d+(?:\.\d+)?|half a|an|a|one|two|three|four|five|six)"
-_QTY_CM = re.compile(_NUM + r" ?(meters?|m|cm|feet|foot|ft|steps?|paces?|yards?)\b")
+# A word starts the quantity and a number word stands apart from its unit: "am", "team" and "someone steps" hold
+# no "a m" or "one step"; "3m" and "3 m" are quantities
+_QTY_CM = re.compile(r"\b" + _NUM + r"(?:(?<=\d) ?| )(meters?|m|cm|feet|foot|ft|steps?|paces?|yards?)\b")
 _PLACE_AFTER_QTY = re.compile(r" (?:away|behind|apart|off)\b")
 _QTY_DEG = re.compile(r"(\d+(?:\.\d+)?) ?(?:degrees?|deg)\b")
 _HEDGE = re.compile(r"\b(a (?:little |tiny |wee )?bit|a little|a tiny|slightly|somewhat|a tad|a touch|a smidge|"
@@ -188,8 +190,9 @@ def _cues(clause: str, verb_class: int, hedge: float) -> tuple[list[_Cue], float
             cues.append(_Cue("rho", mode, float(sign), m.start(), final=_is_final(m)))
             text = _blank(text, m.start(), m.end())
     cues = [_negate(c) if not c.final and _negated(clause, c.at) else c for c in cues]
+    cues = [c for c in cues if c is not None]  # a negated keep or centre says nothing (before the sort reads .at)
     cues.sort(key=lambda c: c.at)
-    return [c for c in cues if c is not None], dist_cm, deg
+    return cues, dist_cm, deg
 
 
 def _component(cue: _Cue, clause: str, gr: GoalRange, hedge: float, dist_cm, deg) -> Component | None:
