@@ -27,6 +27,7 @@ from uc_evt_bench.data.episode import TeacherConfig, collect_episode
 from uc_evt_bench.data.teacher import EXPERTS
 from uc_evt_bench.envs.arguments import check_env
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
+from uc_evt_bench.refusals import exit_refused
 
 # The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
 # env's default 0.5-1.0 m/s never sees a target outrun the tracker and kept SR 0.18 at 2.0 m/s (docs/agap.md).
@@ -164,23 +165,18 @@ def main(argv: list[str] | None = None) -> None:
         config = CollectConfig(a.env_id, {**TRAIN_ENV_KWARGS, **extra}, a.base_seed,
                                TeacherConfig(a.random_prob, a.max_hold, a.n_switches, fixed, a.expert))
     except ValueError as e:  # bad input: what was expected, no traceback
-        _refuse(e)
+        exit_refused(e)
     try:
         with sigterm_as_interrupt():
             ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
     except store.CollectionRefused as e:  # any other error is a failure: its traceback stays
-        _refuse(e)
+        exit_refused(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the pool is shut down, the episodes written are kept
         print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; the episodes written so far are "
               f"kept in {a.dataset_id}; rerun the same command to resume.", file=sys.stderr)
         raise SystemExit(exit_code(e)) from None
     print(f"{a.dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps, "
           f"{ds.storage.metadata.get('dataset_size')} MB at {ds.storage.data_path}")
-
-
-def _refuse(e: ValueError) -> None:
-    print(f"error: {e}", file=sys.stderr)
-    raise SystemExit(2) from None
 
 
 if __name__ == "__main__":

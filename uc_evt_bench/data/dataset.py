@@ -20,6 +20,7 @@ import numpy as np
 from minari.data_collector import EpisodeBuffer
 
 from uc_evt_bench.data.records import observation_space
+from uc_evt_bench.refusals import Refused
 
 DATA_FORMAT = "parquet"
 CONFIG_KEY = "uc_evt_collection"  # dataset metadata key holding the collection config as JSON
@@ -64,7 +65,7 @@ def create_dataset(dataset_id: str, env_id: str, env_kwargs: dict, obs_size: int
     return ds
 
 
-class CollectionRefused(ValueError):
+class CollectionRefused(Refused):
     """A collection that cannot go on as asked (bad settings, a dataset collected otherwise or left without its
     settings): the command-line says why and exits 2. Any other error is a failure and keeps its traceback."""
 

@@ -37,6 +37,7 @@ from uc_evt_bench.hievt.agap.plot import plot_curves
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 from uc_evt_bench.hievt.agap.replay import OfflineData
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
+from uc_evt_bench.refusals import Refused, exit_refused
 from uc_evt_bench.runner.results import cpu_kind
 
 CHECKPOINT_FORMAT = "agap-checkpoint-v1"
@@ -46,7 +47,7 @@ COLUMNS = ("update", "wall_s", *LOSS_KEYS, *EVAL_KEYS)
 MUST_MATCH = ("dataset_id", "seed", "agap", "cql")  # what a resumed run may not change
 
 
-class TrainingRefused(ValueError):
+class TrainingRefused(Refused):
     """The run cannot start as asked (no dataset, a checkpoint of another run, masks of another size): the
     command-line says why and exits 2. Any other error is a failure and keeps its traceback."""
 
@@ -270,12 +271,12 @@ def main(argv: list[str] | None = None) -> None:
     try:
         cfg = parse_args(argv)
     except ValueError as e:  # bad input: what was expected, no traceback
-        _refuse(e)
+        exit_refused(e)
     try:
         with sigterm_as_interrupt():
             run = train(cfg)
     except TrainingRefused as e:
-        _refuse(e)
+        exit_refused(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
         checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
         kept = (f"updates 1-{torch.load(checkpoint, map_location='cpu', weights_only=True)['update']} are kept in "
@@ -284,11 +285,6 @@ def main(argv: list[str] | None = None) -> None:
               "to resume.", file=sys.stderr)
         raise SystemExit(exit_code(e)) from None
     print(f"run: {run} (log.csv, curves.png, checkpoint.pt, policy.pt)")
-
-
-def _refuse(e: ValueError) -> None:
-    print(f"error: {e}", file=sys.stderr)
-    raise SystemExit(2) from None
 
 
 if __name__ == "__main__":

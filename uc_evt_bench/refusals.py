@@ -1,0 +1,22 @@
+"""Refusals: input a command cannot go on with, reported as what was expected, with exit status 2 and no traceback.
+
+A command raises a subclass of :class:`Refused` for what it will not do; any other exception is a failure and
+keeps its traceback, so a bug is never reported as bad input.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import NoReturn
+
+EXIT_REFUSED = 2  # argparse's status for bad arguments: one code for every kind of bad input
+
+
+class Refused(ValueError):
+    """The command cannot go on as asked; the message says what was expected."""
+
+
+def exit_refused(e: ValueError) -> NoReturn:
+    """Print ``error: <message>`` on stderr and exit with :data:`EXIT_REFUSED`."""
+    print(f"error: {e}", file=sys.stderr)
+    raise SystemExit(EXIT_REFUSED) from None
