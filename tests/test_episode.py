@@ -172,6 +172,17 @@ def test_an_argument_out_of_its_range_is_named_with_the_range(make_env, kwargs, 
         make_env(**kwargs)  # at make, before any reset
 
 
+def test_a_scene_asking_for_more_distractors_than_appearances_is_refused_at_make(make_env):
+    import dataclasses
+
+    from uc_evt_bench.world.scene import SceneSpec, scene_file
+
+    crowded = dataclasses.replace(SceneSpec.load(scene_file("flexible_room")), distractors=18)
+    with pytest.raises(ValueError, match=r"scene 'FlexibleRoom' asks for 18 distractors; a scene may have 0 to 17 "):
+        make_env(scene=crowded)  # before any reset
+    make_env(scene=dataclasses.replace(crowded, distractors=17)).reset(seed=0)  # the most there are appearances for
+
+
 def test_a_numpy_int_is_an_int(make_env):
     env = make_env(obs_size=np.int64(32), max_steps=np.int32(5), n_switches=np.int64(1))
     obs, _ = env.reset(seed=0)

@@ -210,6 +210,9 @@ class UCEVTEnv(gym.Env):
         self.spec_scene, self.render_mode = spec, render_mode
         self.obs_size, self.n_switches, self.relative_share = obs_size, n_switches, float(relative_share)
         self.distractors = spec.distractors if distractors is None else int(distractors)
+        if not 0 <= self.distractors <= MAX_DISTRACTORS:  # the argument is checked above; this is the scene's own
+            raise ValueError(f"scene {spec.name!r} asks for {self.distractors} distractors; a scene may have 0 to "
+                             f"{MAX_DISTRACTORS} (one appearance each)")
         self.target_speed_mps, self.layout_seed = target_speed_mps, layout_seed
         self.randomise = spec.randomise_by_default if randomise is None else bool(randomise)
         self.theta_max_deg, self.max_steps = float(theta_max_deg), int(max_steps)
