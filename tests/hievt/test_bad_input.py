@@ -35,3 +35,18 @@ def test_category_only_instruction_keeps_the_goal_but_names_the_target(aligner):
     goal = aligner.align("Follow the man in the red shirt", CURRENT)
     assert not goal.accepted and goal.bbox == CURRENT
     assert (goal.category, goal.attributes) == ("person", ("red",))
+
+
+def test_a_backend_bug_is_a_logged_rejection_not_a_crash(aligner, monkeypatch, caplog):
+    monkeypatch.setattr(aligner.backend, "propose", lambda text, box: 1 / 0)
+    with caplog.at_level("WARNING", logger="uc_evt_bench.hievt.aligner"):
+        goal = aligner.align("move closer", CURRENT)
+    assert not goal.accepted and goal.bbox == CURRENT
+    assert goal.reason == "embedded backend failed: ZeroDivisionError: division by zero"
+    assert [r.getMessage() for r in caplog.records] == [f"instruction 'move closer' kept the current goal: {goal.reason}"]
+
+
+def test_an_instruction_without_a_directive_is_rejected_without_a_warning(aligner, caplog):
+    with caplog.at_level("WARNING", logger="uc_evt_bench.hievt.aligner"):
+        assert not aligner.align("purple monkey dishwasher", CURRENT).accepted
+    assert caplog.records == []  # the user's words, not a failure: the reason says it, the log stays quiet

@@ -48,10 +48,14 @@ def test_timeout_keeps_the_current_goal_with_a_reason(chat_server):
     assert "no answer within 0.3 s" in goal.reason and goal.latency_s < 1.5
 
 
-def test_http_500_is_reported(chat_server):
+def test_http_500_is_reported_and_logged(chat_server, caplog):
     chat_server.mode = "error"
-    goal = _aligner(chat_server, timeout_s=5).align("Move closer", polar_to_bbox(400.0, 0.0))
+    with caplog.at_level("WARNING", logger="uc_evt_bench.hievt.aligner"):
+        goal = _aligner(chat_server, timeout_s=5).align("Move closer", polar_to_bbox(400.0, 0.0))
     assert not goal.accepted and "HTTP 500" in goal.reason and "model crashed" in goal.reason
+    # the agent keeps its goal silently on a rejection, so the failure must reach the log
+    assert [r.levelname for r in caplog.records] == ["WARNING"]
+    assert caplog.records[0].getMessage() == f"instruction 'Move closer' kept the current goal: {goal.reason}"
 
 
 @pytest.mark.parametrize("reply, why", [

@@ -8,6 +8,7 @@ give ``accepted=False`` with the current box kept and the reason stated.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -19,6 +20,8 @@ from uc_evt_bench.hievt.llm import BackendError, LlamaCppBackend, OpenAIChatBack
 from uc_evt_bench.hievt.memory import DEFAULT_BANK, MemoryBank, correct
 from uc_evt_bench.hievt.semantics import parse_target
 from uc_evt_bench.hievt.spatial import parse_spatial
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -158,10 +161,12 @@ class SemanticSpatialGoalAligner:
             return self._rejected(start, box, why)
         try:
             proposal = self.backend.propose(instruction, box)
-        except BackendError as exc:
-            return self._rejected(start, box, f"{self.backend.name} backend: {exc}")
-        except Exception as exc:  # a backend bug must not reach the control loop
-            return self._rejected(start, box, f"{self.backend.name} backend failed: {type(exc).__name__}: {exc}")
+        except Exception as exc:  # a backend bug must not reach the control loop, but must not pass unseen either:
+            # the agent keeps its goal on a rejection and says nothing, so a dead server would look like a bad policy
+            why = (f"{self.backend.name} backend: {exc}" if isinstance(exc, BackendError) else
+                   f"{self.backend.name} backend failed: {type(exc).__name__}: {exc}")
+            _log.warning("instruction %r kept the current goal: %s", instruction, why)
+            return self._rejected(start, box, why)
         category = proposal.category or self.config.default_category
         target = (category, proposal.attributes)
         notes: list[str] = []
