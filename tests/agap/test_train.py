@@ -296,6 +296,29 @@ def test_ctrl_c_inside_an_update_keeps_it_and_the_resumed_run_goes_on_exactly(tm
         assert [int(r["update"]) for r in csv.DictReader(f)] == [2, 3, 4, 6]
 
 
+def test_an_evaluation_cut_by_ctrl_c_is_redone_when_the_run_resumes(tmp_path, data, monkeypatch, python_sigint):
+    import uc_evt_bench.hievt.agap.train as trainer
+
+    kw = dict(updates=4, eval_every=2, eval_episodes=1, eval_max_steps=5, checkpoint_every=4)
+    straight = train(_cfg(tmp_path, "straight", **kw), data=data, progress=False)
+    real_evaluate = trainer.evaluate
+    evaluate_interrupted, calls = interrupted_on_call(real_evaluate, 2)  # 1: update 0's, 2: update 2's
+    monkeypatch.setattr(trainer, "evaluate", evaluate_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        train(_cfg(tmp_path, "stopped", **kw), data=data, progress=False)
+    monkeypatch.setattr(trainer, "evaluate", real_evaluate)
+    run = tmp_path / "stopped"
+    with open(run / "log.csv", newline="") as f:
+        assert [(r["update"], r["eval_iou"] != "") for r in csv.DictReader(f)] == [("0", True), ("2", False)]
+    train(_cfg(tmp_path, "stopped", **kw), data=data, progress=False)
+    _assert_same_networks(straight, run)
+    with open(straight / "log.csv", newline="") as f, open(run / "log.csv", newline="") as g:
+        rows, resumed = list(csv.DictReader(f)), list(csv.DictReader(g))
+    assert [r["update"] for r in resumed] == ["0", "2", "4"]
+    for key in ("eval_AR", "eval_EL", "eval_SR", "eval_iou", *LOSS_KEYS):  # update 2's scores are there again
+        assert [r[key] for r in resumed] == [r[key] for r in rows], key
+
+
 class HardKill(Exception):
     """Stands for a kill -9 or an out-of-memory end: no handler of the trainer's runs."""
 

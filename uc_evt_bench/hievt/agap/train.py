@@ -107,6 +107,9 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     t0 = time.perf_counter() - wall0
     if done == 0 and cfg.eval_every:
         log.write({"update": 0, "wall_s": 0.0, **evaluate(env, policy.reset, policy.act, cfg.eval_episodes)})
+    elif cfg.eval_every and done % cfg.eval_every == 0 and log.lacks_scores(done):
+        # an interrupt cut this update's evaluation short; the checkpoint holds the very policy it was evaluating
+        log.fill_last(evaluate(env, policy.reset, policy.act, cfg.eval_episodes))
     sums: dict[str, float] = dict(resumed.get("log_sums", {}))  # the losses since the last log row
     bar = tqdm(total=cfg.updates, initial=done, unit="upd", desc="train", disable=not progress, dynamic_ncols=True)
     saved = done  # the update checkpoint.pt holds
@@ -211,26 +214,40 @@ class _CSVLog:
     """Appends rows to log.csv (header once); ``last`` is the update of the last row.
 
     Rows past ``keep_until`` (logged after the checkpoint a resumed run starts from) are dropped, so a
-    resumed log has each update once.
+    resumed log has each update once; the last row's scores are filled in when its evaluation is redone.
     """
 
     def __init__(self, path: Path, keep_until: int = 0):
-        self.path, self.last = path, 0
-        rows = []
+        self.path, rows = path, []
         if path.exists():
             with open(path, newline="") as f:
                 rows = [r for r in csv.DictReader(f) if int(r["update"]) <= keep_until]
-        tmp = path.with_name(f".{path.name}.tmp")
+        self.rows = [{c: r.get(c, "") for c in COLUMNS} for r in rows]
+        self.last = int(rows[-1]["update"]) if rows else 0
+        self._rewrite()
+
+    def lacks_scores(self, update: int) -> bool:
+        """Whether the last row is ``update``'s and has no evaluation scores."""
+        return self.last == update and all(self.rows[-1][k] == "" for k in EVAL_KEYS)
+
+    def fill_last(self, scores: dict) -> None:
+        """Adds ``scores`` to the last row."""
+        self.rows[-1].update(scores)
+        self._rewrite()
+
+    def _rewrite(self) -> None:
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
         with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(COLUMNS)
-            w.writerows([[r.get(c, "") for c in COLUMNS] for r in rows])
-        os.replace(tmp, path)  # a kill while the kept rows are rewritten leaves the old log whole
-        self.last = int(rows[-1]["update"]) if rows else 0
+            w.writerows([[r[c] for c in COLUMNS] for r in self.rows])
+        os.replace(tmp, self.path)  # a kill while the rows are rewritten leaves the old log whole
 
     def write(self, row: dict) -> None:
+        cells = ["" if row.get(c) is None else row[c] for c in COLUMNS]
         with open(self.path, "a", newline="") as f:
-            csv.writer(f).writerow(["" if row.get(c) is None else row[c] for c in COLUMNS])
+            csv.writer(f).writerow(cells)
+        self.rows.append(dict(zip(COLUMNS, cells)))
         self.last = int(row["update"])
 
 
