@@ -23,7 +23,6 @@ import numpy as np
 from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.envs.arguments import check_env
 from uc_evt_bench.envs.tracking_env import DT_S
-from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.mkl_branch import check_branch
 from uc_evt_bench.runner.protocols import EpisodeJob
 
@@ -61,10 +60,8 @@ def stale_steps(latency_s: float, dt_s: float = DT_S) -> int:
 def make_env(job: EpisodeJob, rgb: bool = False, render_mode: str | None = None) -> gym.Env:
     """The job's env; ``rgb`` adds the first-person view to the observation (for an agent that
     ``observes_rgb``), which changes nothing else in the episode; ``render_mode`` as the env's (videos)."""
-    kwargs = job.env_kwargs()
-    horizon = int(kwargs.get("max_steps", MAX_EPISODE_STEPS))
     extra = {**({"rgb": True} if rgb else {}), **({"render_mode": render_mode} if render_mode else {})}
-    return gym.make(job.condition.env_id, max_episode_steps=horizon, **kwargs, **extra)
+    return gym.make(job.condition.env_id, **job.env_kwargs(), **extra)  # the env keeps its own horizon
 
 
 def check_env_arguments(jobs: Sequence[EpisodeJob]) -> None:
