@@ -68,6 +68,8 @@ def test_the_asynchronous_agent_adopts_each_aligned_goal_once_the_service_has_it
         else:  # relative: applied to the goal in force, as the synchronous agent does
             assert agent._goal[3] > before[3]
     service = agent.service
+    agent.reset(1)  # the next episode keeps the service and its one worker thread, without the old goal
+    assert agent.service is service and agent._goal is None and service.latest() is None
     agent.close()
     assert agent.service is None
     with pytest.raises(RuntimeError, match="the goal service is closed"):

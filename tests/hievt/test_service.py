@@ -78,3 +78,22 @@ def test_superseded_answer_is_dropped(chat_server):
         assert service.wait_idle(timeout_s=5)
         assert "superseded" in service.reasons[0]
         assert service.latest().bbox[3] == pytest.approx(polar_to_bbox(500.0, 0.0)[3] + 0.1)
+
+
+def test_a_reset_forgets_the_goal_and_drops_the_answer_in_flight_on_the_same_thread(chat_server):
+    chat_server.mode, chat_server.delay_s, chat_server.reply = "slow", 0.4, REPLY
+    aligner = SemanticSpatialGoalAligner("openai", memory_bank=None, base_url=chat_server.base_url, timeout_s=5)
+    first = SemanticSpatialGoalAligner(memory_bank=None).align("keep the person on the left", None)
+    with GoalService(aligner, initial=first) as service:
+        thread = service._thread
+        service.submit("get closer", polar_to_bbox(400.0, 0.0))
+        time.sleep(0.1)  # in flight
+        service.reset()
+        assert service.latest() is None and service.busy  # the old episode's answer is still coming
+        assert service.wait_idle(timeout_s=5)
+        assert service.latest() is None and service.last_result() is None  # dropped, not adopted
+        assert service.reasons == ("'get closer': superseded by a newer instruction or a reset",)
+        service.submit("get closer", polar_to_bbox(500.0, 0.0))  # the next episode's, on the same worker
+        assert service.wait_idle(timeout_s=5) and service._thread is thread and thread.is_alive()
+        assert service.latest().bbox[3] == pytest.approx(polar_to_bbox(500.0, 0.0)[3] + 0.1)
+        assert len(chat_server.requests) == 2  # one backend call at a time, each answered

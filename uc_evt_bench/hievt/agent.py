@@ -58,9 +58,12 @@ class HIEVTAgent:
         if self.asynchronous:
             from uc_evt_bench.hievt.service import GoalService
 
-            if self.service is not None:
-                self.service.close()
-            self.service = GoalService(self.aligner)
+            # One service for the agent's life: a fresh one per episode left the old thread calling the backend
+            # while the new one did, for as long as a slow answer took (llama.cpp's is not thread-safe)
+            if self.service is None:
+                self.service = GoalService(self.aligner)
+            else:
+                self.service.reset()
 
     def act(self, observation) -> np.ndarray:
         mask, text = observation["mask"], observation["instruction"]

@@ -4,7 +4,9 @@ The paper reasons at 1-2 Hz while control runs at 50 Hz (appendix, real-world
 deployment); the policy reads :meth:`GoalService.latest` every step and gets
 the newest accepted goal at once. A newer instruction replaces one still
 waiting; the answer to an instruction superseded while it was being worked on
-is dropped, so an old slow answer never overwrites a newer wish.
+is dropped, so an old slow answer never overwrites a newer wish. One worker
+thread serves the service's whole life (``reset`` starts a new episode on it),
+so a backend is never called from two threads at once.
 """
 
 from __future__ import annotations
@@ -23,8 +25,7 @@ class GoalService:
         self._goal = initial
         self._last: AlignedGoal | None = None
         self._pending: tuple[int, str, Box | None] | None = None
-        self._seq = 0
-        self._done_seq = 0
+        self._seq = 0  # the newest instruction's ticket; an answer to an older one is dropped
         self._reasons: list[str] = []
         self._cond = threading.Condition()
         self._closed = False
@@ -67,7 +68,17 @@ class GoalService:
     def wait_idle(self, timeout_s: float | None = None) -> bool:
         """Block until all submitted instructions are answered (for tests and scripts, never the control loop)."""
         with self._cond:
-            return self._cond.wait_for(lambda: self._done_seq == self._seq, timeout_s)
+            return self._cond.wait_for(lambda: not self._busy and self._pending is None, timeout_s)
+
+    def reset(self, initial: AlignedGoal | None = None) -> None:
+        """A new episode: ``initial`` is the goal, a waiting instruction is forgotten and the answer to one in
+        flight is dropped when it comes (it belongs to the episode before)."""
+        with self._cond:
+            if self._closed:
+                raise RuntimeError("the goal service is closed")
+            self._goal, self._last, self._pending = initial, None, None
+            self._seq += 1  # a ticket no instruction holds: the answer in flight no longer matches
+            self._cond.notify_all()
 
     def close(self) -> None:
         """Stop the worker; an answer in flight is dropped."""
@@ -98,11 +109,10 @@ class GoalService:
                 reason = f"aligner failed: {type(exc).__name__}: {exc}"
             with self._cond:
                 self._busy = False
-                self._done_seq = seq
                 if result is None:
                     self._note(f"{instruction[:60]!r}: {reason}")
                 elif seq != self._seq:
-                    self._note(f"{instruction[:60]!r}: superseded by a newer instruction")
+                    self._note(f"{instruction[:60]!r}: superseded by a newer instruction or a reset")
                 else:
                     self._last = result
                     if result.accepted:
