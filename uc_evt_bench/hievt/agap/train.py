@@ -100,8 +100,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
         starts = data.sequence_starts(window)
     except ValueError as e:  # no episode as long as a training window
         raise TrainingRefused(str(e)) from None
-    env = (gym.make(cfg.eval_env_id, max_steps=cfg.eval_max_steps)
-           if cfg.eval_every else None)
+    env = gym.make(cfg.eval_env_id, max_steps=cfg.eval_max_steps) if cfg.eval_every else None
     policy = AGAPPolicy(cfg.agap, algo.trunk, algo.actor)
     log = _CSVLog(run / "log.csv", keep_until=done if done else -1)  # a fresh run starts a fresh log
     t0 = time.perf_counter() - wall0
