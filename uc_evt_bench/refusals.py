@@ -16,7 +16,12 @@ class Refused(ValueError):
     """The command cannot go on as asked; the message says what was expected."""
 
 
-def exit_refused(e: ValueError) -> NoReturn:
-    """Print ``error: <message>`` on stderr and exit with :data:`EXIT_REFUSED`."""
+def report_refused(e: Exception) -> int:
+    """Print ``error: <message>`` on stderr; returns :data:`EXIT_REFUSED`, for a ``main`` that returns its status."""
     print(f"error: {e}", file=sys.stderr)
-    raise SystemExit(EXIT_REFUSED) from None
+    return EXIT_REFUSED
+
+
+def exit_refused(e: Exception) -> NoReturn:
+    """:func:`report_refused`, then exit with its status."""
+    raise SystemExit(report_refused(e)) from None

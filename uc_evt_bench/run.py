@@ -12,6 +12,7 @@ from pathlib import Path
 
 from uc_evt_bench.interrupts import Terminated, exit_code, sigterm_as_interrupt
 from uc_evt_bench.leaderboard import paper
+from uc_evt_bench.refusals import report_refused
 from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.executors import EXECUTORS, WorkerCrashed
@@ -63,8 +64,7 @@ def _main(args: argparse.Namespace) -> int:
                         executor=args.executor, overwrite=args.overwrite, progress=not args.quiet)
         doc = evaluate(cfg)
     except (AgentLoadError, ResultsMismatch, MKLBranchMismatch, ValueError, ImportError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        return report_refused(e)
     except (AgentError, WorkerCrashed) as e:
         print(f"error: {e}\nFinished episodes are kept in {args.out}; rerun the same command to resume.",
               file=sys.stderr)

@@ -27,6 +27,7 @@ from uc_evt_bench.agents.protocol import observes_rgb
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.jsonfile import write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
+from uc_evt_bench.refusals import report_refused
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.episode import Clock, check_env_arguments, make_env, run_episode
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
@@ -192,8 +193,7 @@ def main(argv: list[str] | None = None) -> int:
             except ValueError as e:
                 raise ValueError(f"--results {e}") from None
     except (AgentLoadError, ValueError, ImportError) as e:  # bad input: what was expected
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        return report_refused(e)
     traces, failed = [], 0
     for job in jobs:
         stem = f"{job.condition.env_id}_{job.condition.label}_seed{job.seed}".replace("=", "")

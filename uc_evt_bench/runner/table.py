@@ -56,8 +56,8 @@ def markdown_table(docs: list[dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """``python -m uc_evt_bench.runner.table FILE...``: results files as one Markdown table."""
     import argparse
-    import sys
 
+    from uc_evt_bench.refusals import report_refused
     from uc_evt_bench.runner.results import read_results
 
     p = argparse.ArgumentParser(prog="python -m uc_evt_bench.runner.table",
@@ -66,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         docs = [read_results(path, needs=("agent", "aggregates")) for path in p.parse_args(argv).files]
     except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        return report_refused(e)
     print(markdown_table(docs))
     return 0
 
