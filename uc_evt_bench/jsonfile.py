@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import gzip
 import json
-import os
 from pathlib import Path
+
+from uc_evt_bench.atomic_write import write_bytes_atomically
 
 GZIP_SUFFIX = ".gz"
 # What a damaged file can raise on reading: a truncated gzip stream raises EOFError, a bad header
@@ -39,8 +40,4 @@ def encode_json(path: str | Path, doc, **dumps_kwargs) -> bytes:
 
 def write_json(path: str | Path, doc, **dumps_kwargs) -> None:
     """Write ``doc`` atomically (a reader never sees half a file), compressed when the name ends in ``.gz``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(encode_json(path, doc, **dumps_kwargs))
-    os.replace(tmp, path)
+    write_bytes_atomically(path, encode_json(path, doc, **dumps_kwargs))

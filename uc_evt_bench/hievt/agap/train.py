@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import io
 import os
 import sys
 import time
@@ -36,6 +37,7 @@ from uc_evt_bench.hievt.agap.evaluate import evaluate
 from uc_evt_bench.hievt.agap.plot import plot_curves
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 from uc_evt_bench.hievt.agap.replay import OfflineData
+from uc_evt_bench.atomic_write import write_bytes_atomically
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
 from uc_evt_bench.refusals import Refused, exit_refused
 from uc_evt_bench.runner.results import cpu_kind
@@ -204,9 +206,9 @@ def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, up
 
 
 def _write_atomically(run: Path, name: str, obj) -> None:
-    tmp = run / f".{name}.tmp"
-    torch.save(obj, tmp)
-    os.replace(tmp, run / name)  # a kill mid-write never leaves a broken file
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    write_bytes_atomically(run / name, buffer.getvalue())  # a kill mid-write never leaves a broken file
 
 
 class _CSVLog:
@@ -235,12 +237,11 @@ class _CSVLog:
         self._rewrite()
 
     def _rewrite(self) -> None:
-        tmp = self.path.with_name(f".{self.path.name}.tmp")
-        with open(tmp, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(COLUMNS)
-            w.writerows([[r[c] for c in COLUMNS] for r in self.rows])
-        os.replace(tmp, self.path)  # a kill while the rows are rewritten leaves the old log whole
+        text = io.StringIO(newline="")
+        w = csv.writer(text)
+        w.writerow(COLUMNS)
+        w.writerows([[r[c] for c in COLUMNS] for r in self.rows])
+        write_bytes_atomically(self.path, text.getvalue().encode())  # a kill meanwhile leaves the old log whole
 
     def write(self, row: dict) -> None:
         cells = ["" if row.get(c) is None else row[c] for c in COLUMNS]

@@ -1,0 +1,46 @@
+"""Files written whole or not at all, flushed to the disk before the rename."""
+
+import os
+
+import pytest
+
+from uc_evt_bench import atomic_write
+from uc_evt_bench.atomic_write import write_bytes_atomically
+
+
+def test_the_file_holds_the_bytes_and_no_temporary_file_is_left(tmp_path):
+    target = tmp_path / "made" / "results.json"  # the folder is made
+    write_bytes_atomically(target, b"first")
+    write_bytes_atomically(target, b"second, longer")
+    assert target.read_bytes() == b"second, longer"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["results.json"]
+
+
+def test_a_write_that_fails_leaves_the_old_file_whole_and_no_temporary_file(tmp_path, monkeypatch):
+    target = tmp_path / "checkpoint.pt"
+    write_bytes_atomically(target, b"old")
+
+    def disk_full(fd):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic_write.os, "fsync", disk_full)
+    with pytest.raises(OSError, match="No space left"):
+        write_bytes_atomically(target, b"new")
+    assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["checkpoint.pt"]
+
+
+def test_the_data_reach_the_disk_before_the_rename_and_the_folder_after(tmp_path, monkeypatch):
+    events, real_fsync, real_replace = [], os.fsync, os.replace
+
+    def fsync(fd):
+        events.append("fsync " + ("folder" if os.path.isdir(f"/proc/self/fd/{fd}") else "file"))
+        real_fsync(fd)
+
+    def replace(src, dst):
+        events.append("rename")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(atomic_write.os, "fsync", fsync)
+    monkeypatch.setattr(atomic_write.os, "replace", replace)
+    write_bytes_atomically(tmp_path / "log.csv", b"update\n")
+    assert events == ["fsync file", "rename", "fsync folder"]
