@@ -1,7 +1,8 @@
 """Refusals: input a command cannot go on with, reported as what was expected, with exit status 2 and no traceback.
 
-A command raises a subclass of :class:`Refused` for what it will not do; any other exception is a failure and
-keeps its traceback, so a bug is never reported as bad input.
+The collector and the trainer raise a subclass of :class:`Refused` for what they will not do, and report only
+those as bad input: any other exception is a failure and keeps its traceback, so a bug is never reported as bad
+input. The runner, table and video commands print their bad-input errors through :func:`report_refused` too.
 """
 
 from __future__ import annotations
