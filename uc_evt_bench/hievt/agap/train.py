@@ -29,6 +29,7 @@ import torch
 from tqdm import tqdm
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
+from uc_evt_bench.atomic_write import write_bytes_atomically
 from uc_evt_bench.data.dataset import dataset_exists, datasets_root
 from uc_evt_bench.hievt.agap.augment import random_occlusion, random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
@@ -37,7 +38,6 @@ from uc_evt_bench.hievt.agap.evaluate import evaluate
 from uc_evt_bench.hievt.agap.plot import plot_curves
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 from uc_evt_bench.hievt.agap.replay import OfflineData
-from uc_evt_bench.atomic_write import write_bytes_atomically
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
 from uc_evt_bench.refusals import Refused, exit_refused
 from uc_evt_bench.runner.results import cpu_kind
