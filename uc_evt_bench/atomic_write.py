@@ -4,11 +4,12 @@ The bytes go to a hidden temporary file beside the target, are flushed to the di
 renamed over the target, whose folder is then flushed too. A reader never sees half a file; a process killed
 mid-write leaves the old file; and since the data reach the disk before the rename, a power loss leaves the old
 file or the new one, never a renamed file with nothing in it (what a rename before the data's write-back gives
-on ext4 and others). Results files, checkpoints and training logs are written this way.
+on ext4 and others). Results files, checkpoints, policy files and training logs are written this way.
 """
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 
@@ -28,6 +29,15 @@ def write_bytes_atomically(path: str | Path, data: bytes) -> None:
         tmp.unlink(missing_ok=True)
         raise
     _fsync_folder(path.parent)
+
+
+def save_torch_atomically(path: str | Path, obj) -> None:
+    """``torch.save(obj, path)`` through :func:`write_bytes_atomically`: a kill mid-save leaves the old file."""
+    import torch  # here, not at the top: the runner and the JSON writer import this module without torch
+
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    write_bytes_atomically(path, buffer.getvalue())
 
 
 def _fsync_folder(folder: Path) -> None:

@@ -111,3 +111,24 @@ def test_compact_writes_the_smaller_file_and_measures_its_action_gap_on_seeded_e
     with pytest.raises(SystemExit):
         main([str(tmp_path / "full.pt"), str(tmp_path / "x.pt"), "--episodes", "-1"])
     assert "--episodes must be 0 or more, got -1" in capsys.readouterr().err
+
+
+def test_a_save_cut_short_leaves_the_old_policy_file_whole(tmp_path, monkeypatch):
+    # compact writes the shipped file in place: a save killed half-way (here torch.save raising after 100 bytes)
+    # must leave the old file loading to the old actions, and no temporary file beside it.
+    path = tmp_path / "hievt.pt"
+    policy = _policy()
+    policy.save(path, "int8")
+    before = _actions(load_policy(path))
+    real_save = torch.save
+
+    def killed_half_way(obj, f):
+        f.write(b"\x00" * 100)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(torch, "save", killed_half_way)
+    with pytest.raises(KeyboardInterrupt):
+        policy.save(path, "float16")
+    monkeypatch.setattr(torch, "save", real_save)
+    np.testing.assert_array_equal(_actions(load_policy(path)), before)
+    assert [p.name for p in tmp_path.iterdir()] == ["hievt.pt"]

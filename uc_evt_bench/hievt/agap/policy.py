@@ -9,6 +9,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from uc_evt_bench.atomic_write import save_torch_atomically
 from uc_evt_bench.hievt.agap.config import AGAPConfig
 from uc_evt_bench.hievt.agap.inputs import LastSeen, grey, network_input, network_input_np
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor, channels_last
@@ -118,7 +119,7 @@ class AGAPPolicy:
         weight matrix to 255 levels per output row and quarters it (``uc_evt_bench.hievt.agap.storage``).
         Loading widens them back to float32, so a rounded policy acts the same on every load. It is a different
         policy from the float32 one, though: evaluate the file you ship."""
-        torch.save(self.to_dict(storage), path)
+        save_torch_atomically(path, self.to_dict(storage))  # a kill mid-save leaves the old file
 
     @classmethod
     def from_dict(cls, d: dict) -> "AGAPPolicy":

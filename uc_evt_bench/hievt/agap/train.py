@@ -29,7 +29,7 @@ import torch
 from tqdm import tqdm
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
-from uc_evt_bench.atomic_write import write_bytes_atomically
+from uc_evt_bench.atomic_write import save_torch_atomically, write_bytes_atomically
 from uc_evt_bench.data.dataset import dataset_exists, datasets_root
 from uc_evt_bench.hievt.agap.augment import random_occlusion, random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
@@ -118,7 +118,7 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
     def write_files(u: int, checkpoint: bool, snapshot: bool) -> None:
         policy.training = {"update": u, "config": cfg.to_dict(), "machines": machines}  # how the files were made
         if snapshot:  # first: a run killed between the two resumes past u and would never write it
-            _write_atomically(run, f"policy_{u}.pt", policy.to_dict())
+            save_torch_atomically(run / f"policy_{u}.pt", policy.to_dict())
         if checkpoint:
             _save(run, cfg, algo, rng, policy, u, time.perf_counter() - t0, machines,
                   {"data": held, "log_sums": {k: float(v) for k, v in sums.items()}})
@@ -202,13 +202,7 @@ def _save(run: Path, cfg: TrainConfig, algo: CQLSAC, rng, policy: AGAPPolicy, up
           "machines": machines, "algo": algo.state_dict(), "rng": rng.bit_generator.state,
           "torch_rng": torch.get_rng_state(), "policy": weights, **extra}
     for name, obj in (("checkpoint.pt", ck), ("policy.pt", weights)):
-        _write_atomically(run, name, obj)
-
-
-def _write_atomically(run: Path, name: str, obj) -> None:
-    buffer = io.BytesIO()
-    torch.save(obj, buffer)
-    write_bytes_atomically(run / name, buffer.getvalue())  # a kill mid-write never leaves a broken file
+        save_torch_atomically(run / name, obj)  # a kill mid-write never leaves a broken file
 
 
 class _CSVLog:
