@@ -1,8 +1,8 @@
 """Refusals: input a command cannot go on with, reported as what was expected, with exit status 2 and no traceback.
 
-The collector and the trainer raise a subclass of :class:`Refused` for what they will not do, and report only
-those as bad input: any other exception is a failure and keeps its traceback, so a bug is never reported as bad
-input. The runner, table and video commands print their bad-input errors through :func:`report_refused` too.
+The collector, the trainer, the runner, and the table and video commands raise :class:`Refused` (or a subclass)
+for what they will not do, and report only those as bad input (the runner also its MKL branch mismatch): any other
+exception is a failure and keeps its traceback, so a bug is never reported as bad input.
 """
 
 from __future__ import annotations

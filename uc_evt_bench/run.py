@@ -12,14 +12,12 @@ from pathlib import Path
 
 from uc_evt_bench.interrupts import Terminated, exit_code, sigterm_as_interrupt
 from uc_evt_bench.leaderboard import paper
-from uc_evt_bench.refusals import report_refused
+from uc_evt_bench.refusals import Refused, report_refused
 from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.executors import EXECUTORS, WorkerCrashed
-from uc_evt_bench.runner.loading import AgentLoadError
 from uc_evt_bench.runner.mkl_branch import MKLBranchMismatch
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, parse_env_kwargs
-from uc_evt_bench.runner.results import ResultsMismatch
 from uc_evt_bench.runner.table import format_table
 
 
@@ -63,7 +61,7 @@ def _main(args: argparse.Namespace) -> int:
                         clock=Clock(args.realtime, args.latency), out=args.out, workers=args.workers,
                         executor=args.executor, overwrite=args.overwrite, progress=not args.quiet)
         doc = evaluate(cfg)
-    except (AgentLoadError, ResultsMismatch, MKLBranchMismatch, ValueError, ImportError) as e:
+    except (Refused, MKLBranchMismatch) as e:  # bad input; any other error is a failure and keeps its traceback
         return report_refused(e)
     except (AgentError, WorkerCrashed) as e:
         print(f"error: {e}\nFinished episodes are kept in {args.out}; rerun the same command to resume.",

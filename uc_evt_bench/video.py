@@ -27,10 +27,10 @@ from uc_evt_bench.agents.protocol import observes_rgb
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.jsonfile import write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
-from uc_evt_bench.refusals import report_refused
+from uc_evt_bench.refusals import Refused, report_refused
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.episode import Clock, check_env_arguments, make_env, run_episode
-from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
+from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, EpisodeJob, make_jobs, parse_env_kwargs
 from uc_evt_bench.runner.results import read_results, record_id
 
@@ -135,7 +135,7 @@ def parse_indices(text: str) -> list[int]:
         except ValueError:
             first, last = -1, -1
         if not 0 <= first <= last:
-            raise ValueError(f"--episodes must be indices >= 0 and ranges FIRST-LAST, e.g. '0,3,5-7'; got {text!r}")
+            raise Refused(f"--episodes must be indices >= 0 and ranges FIRST-LAST, e.g. '0,3,5-7'; got {text!r}")
         out += list(range(first, last + 1))
     return sorted(set(out))
 
@@ -150,7 +150,7 @@ def parse_steps(text: str | None) -> list[int]:
     except ValueError:
         steps = [-1, -1]
     if not 0 <= steps[0] <= steps[1]:
-        raise ValueError(f"--gif-steps must be FIRST:LAST with 0 <= FIRST <= LAST, e.g. '100:180'; got {text!r}")
+        raise Refused(f"--gif-steps must be FIRST:LAST with 0 <= FIRST <= LAST, e.g. '100:180'; got {text!r}")
     return steps
 
 
@@ -182,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
                                      parse_env_kwargs(args.env_kwargs))
                 if j.index in wanted and args.condition in (None, j.condition.label)]
         if not jobs:
-            raise ValueError(f"no episode matches --condition {args.condition!r}")
+            raise Refused(f"no episode matches --condition {args.condition!r}")
         check_env_arguments(jobs)
         spec = resolve(args.agent)
         agent = build(spec)
@@ -190,9 +190,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.results:
             try:
                 stored = {record_id(r): r for r in read_results(args.results)["episodes"]}
-            except ValueError as e:
-                raise ValueError(f"--results {e}") from None
-    except (AgentLoadError, ValueError, ImportError) as e:  # bad input: what was expected
+            except Refused as e:
+                raise Refused(f"--results {e}") from None
+    except Refused as e:  # bad input: what was expected; any other error keeps its traceback
         return report_refused(e)
     traces, failed = [], 0
     for job in jobs:

@@ -219,3 +219,22 @@ def test_realtime_charges_measured_compute_time(tmp_path):
 def test_zero_workers_is_refused(tmp_path):
     with pytest.raises(ValueError, match="--workers must be >= 1"):
         evaluate(RunConfig(agent="random", workers=0, out=tmp_path / "r.json"))
+
+
+def test_a_value_error_from_a_bug_is_a_failure_with_its_traceback_not_bad_input(tmp_path, monkeypatch, capsys):
+    # Only Refused (and the MKL branch mismatch) is bad input: exit 2, one line. A ValueError raised by a bug in the
+    # runner or an env keeps its traceback and exits 1, with the note that finished episodes are kept.
+    from uc_evt_bench import run
+
+    def broken(cfg):
+        raise ValueError("operands could not be broadcast together")
+
+    monkeypatch.setattr(run, "evaluate", broken)
+    assert run.main(["--agent", "random", "--out", str(tmp_path / "r.json"), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "ValueError: operands could not be broadcast together" in err
+    assert "rerun the same command to resume" in err
+    monkeypatch.undo()
+    assert run.main(["--agent", "random", "--workers", "0", "--out", str(tmp_path / "r.json"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err == "error: --workers must be >= 1, got 0\n"

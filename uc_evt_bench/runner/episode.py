@@ -23,6 +23,7 @@ import numpy as np
 from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.envs.arguments import check_env
 from uc_evt_bench.envs.tracking_env import DT_S
+from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.mkl_branch import check_branch
 from uc_evt_bench.runner.protocols import EpisodeJob
 
@@ -42,7 +43,7 @@ class Clock:
 
     def __post_init__(self):
         if self.latency_s is not None and not (math.isfinite(self.latency_s) and self.latency_s >= 0):
-            raise ValueError(f"--latency must be a non-negative number of seconds, got {self.latency_s!r}")
+            raise Refused(f"--latency must be a non-negative number of seconds, got {self.latency_s!r}")
 
     @property
     def charged(self) -> bool:
@@ -66,7 +67,7 @@ def make_env(job: EpisodeJob, rgb: bool = False, render_mode: str | None = None)
 
 def check_env_arguments(jobs: Sequence[EpisodeJob]) -> None:
     """Make and reset each condition's env once, with the run's ``--env-kwargs``, so that a bad one is one clear
-    ``ValueError`` here, before any episode, rather than a traceback from every worker."""
+    :class:`Refused` here, before any episode, rather than a traceback from every worker."""
     firsts: dict = {}
     for job in jobs:
         firsts.setdefault(job.condition, job)
@@ -75,7 +76,7 @@ def check_env_arguments(jobs: Sequence[EpisodeJob]) -> None:
             try:
                 check_env(job.condition.env_id, job.env_kwargs(), job.seed)
             except ValueError as e:
-                raise ValueError(f"--env-kwargs {json.dumps(dict(job.extra_kwargs))} on {job.condition.key}: {e}") \
+                raise Refused(f"--env-kwargs {json.dumps(dict(job.extra_kwargs))} on {job.condition.key}: {e}") \
                     from None
 
 

@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.episode import Clock, check_env_arguments
 from uc_evt_bench.runner.executors import EXECUTORS, run_serial
 from uc_evt_bench.runner.loading import build, describe, resolve
@@ -36,10 +37,10 @@ class RunConfig:
 def evaluate(cfg: RunConfig) -> dict:
     """Run what is missing from ``cfg.out`` and return the results document (also on disk)."""
     if cfg.executor not in EXECUTORS:
-        raise ValueError(f"unknown executor {cfg.executor!r}; choose one of {', '.join(EXECUTORS)}")
+        raise Refused(f"unknown executor {cfg.executor!r}; choose one of {', '.join(EXECUTORS)}")
     workers = (os.cpu_count() or 1) if cfg.workers is None else cfg.workers
     if not (isinstance(workers, int) and workers >= 1):
-        raise ValueError(f"--workers must be >= 1, got {cfg.workers!r}")
+        raise Refused(f"--workers must be >= 1, got {cfg.workers!r}")
     jobs = make_jobs(cfg.protocol, cfg.scenes, cfg.episodes, cfg.seed, cfg.env_kwargs)
     check_env_arguments(jobs)
     spec = resolve(cfg.agent)

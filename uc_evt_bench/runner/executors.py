@@ -17,6 +17,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterator, Sequence
 
 from uc_evt_bench.agents.protocol import observes_rgb
+from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.episode import AgentError, Clock, make_env, run_episode
 from uc_evt_bench.runner.loading import AgentSpec, build
 from uc_evt_bench.runner.protocols import EpisodeJob
@@ -100,7 +101,7 @@ def run_ray(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Clock, wor
         import ray
         from ray.exceptions import RayActorError, RayTaskError
     except ImportError as e:
-        raise ImportError("--executor ray needs Ray core: pip install 'uc-evt-bench[ray]' (not ray[rllib], which "
+        raise Refused("--executor ray needs Ray core: pip install 'uc-evt-bench[ray]' (not ray[rllib], which "
                           "pins an old gymnasium)") from e
     address = os.environ.get("RAY_ADDRESS")
     if not ray.is_initialized():

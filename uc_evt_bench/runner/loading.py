@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from uc_evt_bench.agents.protocol import is_privileged
+from uc_evt_bench.refusals import Refused
 
 ENTRY_POINT_GROUP = "uc_evt_bench.agents"
 # This repository's own agents, so they load before the package metadata
@@ -25,7 +26,7 @@ BUILTIN = {
 }
 
 
-class AgentLoadError(ValueError):
+class AgentLoadError(Refused):
     """The ``--agent`` argument does not name a loadable agent."""
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from uc_evt_bench import registry
+from uc_evt_bench.refusals import Refused
 
 EVALUATION_SEED = 1_000_000  # far from the small seeds people train on
 DEFAULT_CONDITION = "default"  # the label of the main protocol's single condition per scene
@@ -88,7 +89,7 @@ def scene_ids(scenes: str | None, protocol: Protocol) -> list[str]:
     out = []
     for name in (s.strip() for s in scenes.split(",")):
         if name.lower() not in by_name:
-            raise ValueError(f"unknown scene {name!r}; registered: {', '.join(registry.env_ids())}")
+            raise Refused(f"unknown scene {name!r}; registered: {', '.join(registry.env_ids())}")
         if by_name[name.lower()] not in out:
             out.append(by_name[name.lower()])
     return out
@@ -106,9 +107,9 @@ def parse_env_kwargs(text: str | None) -> tuple[tuple[str, object], ...]:
     try:
         value = json.loads(text)
     except json.JSONDecodeError as e:
-        raise ValueError(f"--env-kwargs must be a JSON object, got {text!r}: {e}") from None
+        raise Refused(f"--env-kwargs must be a JSON object, got {text!r}: {e}") from None
     if not isinstance(value, dict):
-        raise ValueError(f"--env-kwargs must be a JSON object, got {text!r}")
+        raise Refused(f"--env-kwargs must be a JSON object, got {text!r}")
     return tuple(sorted(value.items()))
 
 
@@ -116,19 +117,19 @@ def make_jobs(protocol: str, scenes: str | None = "all", episodes: int | None = 
               env_kwargs: tuple[tuple[str, object], ...] = ()) -> list[EpisodeJob]:
     """Every episode of a run, in table order: scene, then condition, then episode index."""
     if protocol not in PROTOCOLS:
-        raise ValueError(f"unknown protocol {protocol!r}; choose one of {', '.join(PROTOCOLS)}")
+        raise Refused(f"unknown protocol {protocol!r}; choose one of {', '.join(PROTOCOLS)}")
     proto = PROTOCOLS[protocol]
     n = proto.episodes if episodes is None else episodes
     if not (isinstance(n, int) and n > 0):
-        raise ValueError(f"--episodes must be a positive integer, got {n!r}")
+        raise Refused(f"--episodes must be a positive integer, got {n!r}")
     if not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"--seed must be a non-negative integer, got {seed!r}")
+        raise Refused(f"--seed must be a non-negative integer, got {seed!r}")
     conditions = [cond for env_id in scene_ids(scenes, proto) for cond in proto.conditions(env_id)]
     owned = sorted({k for k, _ in env_kwargs} & set(RUNNER_OWNED))
     if owned:
-        raise ValueError(f"--env-kwargs may not set {', '.join(owned)}: {'; '.join(RUNNER_OWNED[k] for k in owned)}")
+        raise Refused(f"--env-kwargs may not set {', '.join(owned)}: {'; '.join(RUNNER_OWNED[k] for k in owned)}")
     clash = sorted({k for k, _ in env_kwargs} & {k for c in conditions for k, _ in c.env_kwargs})
     if clash:
-        raise ValueError(f"--env-kwargs may not set {', '.join(clash)}: the {protocol!r} protocol fixes them")
+        raise Refused(f"--env-kwargs may not set {', '.join(clash)}: the {protocol!r} protocol fixes them")
     return [EpisodeJob(cond, k, seed + k, env_kwargs)
             for cond in conditions for k in range(n)]

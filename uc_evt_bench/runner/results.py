@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Iterable
 
 from uc_evt_bench.jsonfile import READ_ERRORS, read_json, write_json
+from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.episode import TIMING_KEY
 from uc_evt_bench.runner.metrics import aggregate
 from uc_evt_bench.runner.mkl_branch import blas_mode, mkl_instructions
@@ -31,7 +32,7 @@ SAVE_EVERY_S = 2.0  # rewriting the whole file after each of 500 episodes is was
 VERSIONED = ("uc-evt-bench", "gymnasium", "numpy", "pybullet", "stable-baselines3", "torch", "ray")
 
 
-class ResultsMismatch(ValueError):
+class ResultsMismatch(Refused):
     """An existing results file was made by a different run; resuming it would mix episodes."""
 
 
@@ -82,16 +83,16 @@ def package_versions() -> dict[str, str | None]:
 
 
 def read_results(path: str | Path, needs: tuple[str, ...] = ("agent", "episodes")) -> dict:
-    """A results file of ``python -m uc_evt_bench.run`` (plain or gzip-compressed), read whole; a ``ValueError``
+    """A results file of ``python -m uc_evt_bench.run`` (plain or gzip-compressed), read whole; a :class:`Refused`
     naming it where it cannot be read or lacks one of the keys ``needs``."""
     what = f"{path}: not a results file of python -m uc_evt_bench.run"
     try:
         doc = read_json(path)
     except READ_ERRORS as e:
-        raise ValueError(f"{what} ({e})") from None
+        raise Refused(f"{what} ({e})") from None
     missing = [key for key in needs if not isinstance(doc, dict) or key not in doc]
     if missing:
-        raise ValueError(f"{what} (no {', '.join(map(repr, missing))})")
+        raise Refused(f"{what} (no {', '.join(map(repr, missing))})")
     return doc
 
 

@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m uc_evt_bench.runner.table FILE...``: results files as one Markdown table."""
     import argparse
 
-    from uc_evt_bench.refusals import report_refused
+    from uc_evt_bench.refusals import Refused, report_refused
     from uc_evt_bench.runner.results import read_results
 
     p = argparse.ArgumentParser(prog="python -m uc_evt_bench.runner.table",
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("files", nargs="+", help="results files (.json or .json.gz)")
     try:
         docs = [read_results(path, needs=("agent", "aggregates")) for path in p.parse_args(argv).files]
-    except ValueError as e:
+    except Refused as e:
         return report_refused(e)
     print(markdown_table(docs))
     return 0
