@@ -74,6 +74,8 @@ def test_the_asynchronous_agent_adopts_each_aligned_goal_once_the_service_has_it
     assert agent.service is None
     with pytest.raises(RuntimeError, match="the goal service is closed"):
         service.submit("Keep the person on the left.")
+    with pytest.raises(RuntimeError, match="the goal service is closed"):
+        service.reset()
 
 
 def test_hievt_is_a_registered_agent():

@@ -67,7 +67,7 @@ def create_dataset(dataset_id: str, env_id: str, env_kwargs: dict, obs_size: int
 
 class CollectionRefused(Refused):
     """A collection that cannot go on as asked (bad settings, a dataset collected otherwise or left without its
-    settings): the command-line says why and exits 2. Any other error is a failure and keeps its traceback."""
+    settings), reported as bad input (see uc_evt_bench.refusals)."""
 
 
 def collection_config(ds: minari.MinariDataset) -> dict:

@@ -36,8 +36,7 @@ class GoalService:
     def submit(self, instruction: str, current_bbox: Box | None = None) -> int:
         """Queue an instruction; returns its ticket at once. None box: apply it to the current goal."""
         with self._cond:
-            if self._closed:
-                raise RuntimeError("the goal service is closed")
+            self._refuse_if_closed()
             if current_bbox is None and self._goal is not None:
                 current_bbox = self._goal.bbox
             self._seq += 1
@@ -74,11 +73,15 @@ class GoalService:
         """A new episode: ``initial`` is the goal, a waiting instruction is forgotten and the answer to one in
         flight is dropped when it comes (it belongs to the episode before)."""
         with self._cond:
-            if self._closed:
-                raise RuntimeError("the goal service is closed")
+            self._refuse_if_closed()
             self._goal, self._last, self._pending = initial, None, None
             self._seq += 1  # a ticket no instruction holds: the answer in flight no longer matches
             self._cond.notify_all()
+
+    def _refuse_if_closed(self) -> None:
+        """Called with the lock held: a closed service has no worker to answer."""
+        if self._closed:
+            raise RuntimeError("the goal service is closed")
 
     def close(self) -> None:
         """Stop the worker; an answer in flight is dropped."""

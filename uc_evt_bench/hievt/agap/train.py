@@ -50,8 +50,8 @@ MUST_MATCH = ("dataset_id", "seed", "agap", "cql")  # what a resumed run may not
 
 
 class TrainingRefused(Refused):
-    """The run cannot start as asked (no dataset, a checkpoint of another run, masks of another size): the
-    command-line says why and exits 2. Any other error is a failure and keeps its traceback."""
+    """The run cannot start as asked (no dataset, a checkpoint of another run, masks of another size),
+    reported as bad input (see uc_evt_bench.refusals)."""
 
 
 def this_machine() -> dict:
