@@ -102,7 +102,7 @@ def run_ray(jobs: Sequence[EpisodeJob], agent_spec: AgentSpec, clock: Clock, wor
         from ray.exceptions import RayActorError, RayTaskError
     except ImportError as e:
         raise Refused("--executor ray needs Ray core: pip install 'uc-evt-bench[ray]' (not ray[rllib], which "
-                          "pins an old gymnasium)") from e
+                      "pins an old gymnasium)") from e
     address = os.environ.get("RAY_ADDRESS")
     if not ray.is_initialized():
         # A local instance's workers import what this process imports; a cluster's must have the agent installed.
