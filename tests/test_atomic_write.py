@@ -44,3 +44,26 @@ def test_the_data_reach_the_disk_before_the_rename_and_the_folder_after(tmp_path
     monkeypatch.setattr(atomic_write.os, "replace", replace)
     write_bytes_atomically(tmp_path / "log.csv", b"update\n")
     assert events == ["fsync file", "rename", "fsync folder"]
+
+
+def test_two_writers_of_one_target_each_write_a_whole_file(tmp_path, monkeypatch):
+    # Writer A is paused after its bytes are written, while writer B (another thread) writes the same target whole;
+    # A then goes on. With one shared temporary name, B's open truncated A's half-done file and B's rename took it,
+    # so A's rename failed; each writer's own temporary file leaves A's whole file last, B's before it.
+    import threading
+
+    target, real_fsync, seen = tmp_path / "results.json", os.fsync, []
+
+    def fsync(fd):
+        if not seen:
+            seen.append(fd)
+            other = threading.Thread(target=write_bytes_atomically, args=(target, b"B" * 5000))
+            other.start()
+            other.join()
+            seen.append(target.read_bytes())
+        real_fsync(fd)
+
+    monkeypatch.setattr(atomic_write.os, "fsync", fsync)
+    write_bytes_atomically(target, b"A" * 3000)
+    assert seen[1] == b"B" * 5000 and target.read_bytes() == b"A" * 3000
+    assert [p.name for p in tmp_path.iterdir()] == ["results.json"]

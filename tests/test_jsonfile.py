@@ -18,7 +18,7 @@ def test_a_gz_name_is_compressed_and_reads_back_the_same_document(tmp_path):
     assert read_json(tmp_path / "main.json.gz") == DOC
     # 50 copies of one episode compress to a small fraction of the text
     assert len(raw) < len(json.dumps(DOC, indent=1)) / 10
-    assert not (tmp_path / "main.json.gz.tmp").exists()  # written through a temporary file, then renamed
+    assert [p.name for p in tmp_path.iterdir()] == ["main.json.gz"]  # its temporary file renamed, none left
 
 
 def test_a_plain_name_stays_plain_json(tmp_path):

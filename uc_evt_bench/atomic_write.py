@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import os
+import threading
 from pathlib import Path
 
 
@@ -18,7 +19,8 @@ def write_bytes_atomically(path: str | Path, data: bytes) -> None:
     """Replace ``path`` by a file holding ``data`` (its folder is made if missing)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
+    # one temporary name per writer: two processes or threads writing the same target must not share one file
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{threading.get_ident()}.tmp")
     try:
         with open(tmp, "wb") as f:
             f.write(data)
