@@ -1,6 +1,7 @@
 """Files written whole or not at all, flushed to the disk before the rename."""
 
 import os
+import threading
 
 import pytest
 
@@ -50,8 +51,6 @@ def test_two_writers_of_one_target_each_write_a_whole_file(tmp_path, monkeypatch
     # Writer A is paused after its bytes are written, while writer B (another thread) writes the same target whole;
     # A then goes on. With one shared temporary name, B's open truncated A's half-done file and B's rename took it,
     # so A's rename failed; each writer's own temporary file leaves A's whole file last, B's before it.
-    import threading
-
     target, real_fsync, seen = tmp_path / "results.json", os.fsync, []
 
     def fsync(fd):

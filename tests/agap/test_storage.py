@@ -120,7 +120,6 @@ def test_a_save_cut_short_leaves_the_old_policy_file_whole(tmp_path, monkeypatch
     policy = _policy()
     policy.save(path, "int8")
     before = _actions(load_policy(path))
-    real_save = torch.save
 
     def killed_half_way(obj, f):
         f.write(b"\x00" * 100)
@@ -129,6 +128,6 @@ def test_a_save_cut_short_leaves_the_old_policy_file_whole(tmp_path, monkeypatch
     monkeypatch.setattr(torch, "save", killed_half_way)
     with pytest.raises(KeyboardInterrupt):
         policy.save(path, "float16")
-    monkeypatch.setattr(torch, "save", real_save)
+    monkeypatch.undo()
     np.testing.assert_array_equal(_actions(load_policy(path)), before)
     assert [p.name for p in tmp_path.iterdir()] == ["hievt.pt"]
