@@ -86,6 +86,15 @@ def test_a_truncated_gz_results_file_is_refused_not_overwritten(tmp_path):
     assert not path.with_name("main.json.gz.lock").exists()  # the refusal released its lock
 
 
+def test_a_folder_as_out_is_refused_before_any_episode_even_with_overwrite(tmp_path):
+    # before, --overwrite let the run play every episode and then fail to save over the folder
+    for overwrite in (False, True):
+        with pytest.raises(ResultsMismatch, match=f"{tmp_path} is a folder; --out takes a results file's path, "
+                                                  f"e.g. {tmp_path / 'results.json'}"):
+            ResultsFile(tmp_path, {"spec": "x"}, {"protocol": "main"}, JOBS, overwrite=overwrite)
+    assert not tmp_path.with_name(tmp_path.name + ".lock").exists()
+
+
 def test_a_run_with_other_settings_is_refused_and_leaves_the_file_free(tmp_path):
     path = saved_with_one_episode(tmp_path / "r.json")
     with pytest.raises(ResultsMismatch, match="different 'run'"):

@@ -118,6 +118,9 @@ class ResultsFile:
         self.sessions: list[dict] = []
         self._saved_at = -float("inf")
         self._lock = None
+        if self.path.is_dir():  # refused before any episode: the first save would fail after the whole run
+            raise ResultsMismatch(f"{self.path} is a folder; --out takes a results file's path, e.g. "
+                                  f"{self.path / 'results.json'}")
         self.lock()
         if self.path.exists() and not overwrite:
             try:
