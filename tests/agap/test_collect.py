@@ -214,3 +214,15 @@ def test_bad_collection_arguments_exit_2_saying_what_was_expected(tmp_path, caps
     assert stop.value.code == 2
     assert message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # no dataset was begun
+
+
+def test_a_file_as_root_exits_2_saying_a_folder_was_expected(tmp_path, capsys):
+    from uc_evt_bench.data import collect as collect_module
+
+    (tmp_path / "datasets").write_text("a file, not the datasets' folder\n")
+    with pytest.raises(SystemExit) as stop:
+        collect_module.main(["--steps", "5", "--root", str(tmp_path / "datasets"), "--no-progress"])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err == (f"error: {tmp_path / 'datasets'} is a file; expected the folder that holds "
+                                       "the datasets (made if missing)\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["datasets"]

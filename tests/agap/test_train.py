@@ -405,3 +405,26 @@ def test_bad_training_arguments_exit_2_saying_what_was_expected(tmp_path, capsys
     assert stop.value.code == 2 and message in err
     if "no dataset" in message:  # and says how to make it, since none can be downloaded
         assert f"in {tmp_path}: make it with python -m uc_evt_bench.data.collect --dataset-id nowhere/none-v0" in err
+
+
+def test_a_file_as_run_dir_exits_2_saying_a_folder_was_expected(tmp_path, capsys):
+    from uc_evt_bench.hievt.agap.train import main
+
+    (tmp_path / "notes.txt").write_text("a file, not a run folder\n")
+    with pytest.raises(SystemExit) as stop:
+        main(["--run-dir", str(tmp_path / "notes.txt"), "--datasets-root", str(tmp_path), "--updates", "1"])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err == (f"error: --run-dir {tmp_path / 'notes.txt'} is a file; expected a folder for "
+                                       "the run's checkpoint, snapshots and log (made if missing)\n")
+    assert (tmp_path / "notes.txt").read_text() == "a file, not a run folder\n"
+
+
+def test_a_file_as_datasets_root_exits_2_saying_a_folder_was_expected(tmp_path, capsys):
+    from uc_evt_bench.hievt.agap.train import main
+
+    (tmp_path / "datasets").write_text("a file, not the datasets' folder\n")
+    with pytest.raises(SystemExit) as stop:
+        main(["--run-dir", str(tmp_path / "run"), "--datasets-root", str(tmp_path / "datasets"), "--updates", "1"])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err == (f"error: {tmp_path / 'datasets'} is a file; expected the folder that holds "
+                                       "the datasets (made if missing)\n")

@@ -27,7 +27,7 @@ from uc_evt_bench.data.episode import TeacherConfig, collect_episode
 from uc_evt_bench.data.teacher import EXPERTS
 from uc_evt_bench.envs.arguments import check_env
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
-from uc_evt_bench.refusals import exit_refused
+from uc_evt_bench.refusals import Refused, exit_refused
 
 # The target's speed is drawn per episode up to the speed protocol's fastest, 2.0 m/s: a policy trained at the
 # env's default 0.5-1.0 m/s never sees a target outrun the tracker and kept SR 0.18 at 2.0 m/s (docs/agap.md).
@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with sigterm_as_interrupt():
             ds = collect(a.steps, a.workers, a.dataset_id, a.root, config, progress=not a.no_progress)
-    except store.CollectionRefused as e:  # any other error is a failure: its traceback stays
+    except Refused as e:  # any other error is a failure: its traceback stays
         exit_refused(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the pool is shut down, the episodes written are kept
         print(f"\n{'terminated' if isinstance(e, Terminated) else 'interrupted'}; the episodes written so far are "

@@ -32,6 +32,8 @@ def datasets_root(root: str | Path | None):
     if root is None:
         yield
         return
+    if Path(root).exists() and not Path(root).is_dir():  # Minari would fail making its folders, with a traceback
+        raise Refused(f"{root} is a file; expected the folder that holds the datasets (made if missing)")
     old = os.environ.get("MINARI_DATASETS_PATH")
     os.environ["MINARI_DATASETS_PATH"] = str(Path(root).resolve())
     try:

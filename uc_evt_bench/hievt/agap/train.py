@@ -80,6 +80,9 @@ def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
 def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = True) -> Path:
     """Run (or resume) the training run ``cfg.run_dir`` up to ``cfg.updates`` updates; returns the run dir."""
     run = Path(cfg.run_dir)
+    if run.exists() and not run.is_dir():
+        raise TrainingRefused(f"--run-dir {run} is a file; expected a folder for the run's checkpoint, snapshots "
+                              "and log (made if missing)")
     run.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     algo, rng = CQLSAC(cfg.agap, cfg.cql, cfg.seed), np.random.default_rng(cfg.seed)
@@ -286,7 +289,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with sigterm_as_interrupt():
             run = train(cfg)
-    except TrainingRefused as e:
+    except Refused as e:  # TrainingRefused, or a datasets folder that is a file
         exit_refused(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
         checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
