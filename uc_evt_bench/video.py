@@ -184,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
         if not jobs:
             raise Refused(f"no episode matches --condition {args.condition!r}")
         check_env_arguments(jobs)
+        clock = Clock(latency_s=args.latency)
+        if (args.gif or not args.no_mp4) and args.out.exists() and not args.out.is_dir():
+            raise Refused(f"--out {args.out} is a file; expected a folder for the videos (made if missing)")
         spec = resolve(args.agent)
         agent = build(spec)
         stored = {}
@@ -201,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         gif = GifFrames(*gif_range, scale=args.gif_scale) if args.gif else None
         try:
             record, trace = record_episode(agent, spec.spec, job, args.protocol, [s for s in (mp4, gif) if s],
-                                           Clock(latency_s=args.latency))
+                                           clock)
         finally:
             if mp4:
                 mp4.close()

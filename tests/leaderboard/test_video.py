@@ -55,9 +55,18 @@ def test_recording_does_not_change_the_episode(tmp_path):
     (["--env-kwargs", '{"max_stepz": 1}'], 'error: --env-kwargs {"max_stepz": 1} on UCEVT-FlexibleRoom-v0: the env '
                                            "takes no argument 'max_stepz'"),
     (["--results", "missing.json"], "error: --results missing.json: not a results file of python -m uc_evt_bench.run"),
+    (["--latency", "-2"], "error: --latency must be a non-negative number of seconds, got -2.0"),
 ])
 def test_bad_arguments_exit_2_before_any_video(tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)
     assert main(["--agent", "bbox-pid", "--out", str(tmp_path / "videos"), *argv]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "videos").exists()
+
+
+def test_a_file_as_out_exits_2_before_any_video(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("a file, not the videos' folder\n")
+    assert main(["--agent", "bbox-pid", "--episodes", "0", "--out", str(tmp_path / "notes.txt")]) == 2
+    assert capsys.readouterr().err == (f"error: --out {tmp_path / 'notes.txt'} is a file; expected a folder for the "
+                                       "videos (made if missing)\n")
+    assert (tmp_path / "notes.txt").read_text() == "a file, not the videos' folder\n"
