@@ -8,6 +8,7 @@ exception is a failure and keeps its traceback, so a bug is never reported as ba
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import NoReturn
 
 EXIT_REFUSED = 2  # argparse's status for bad arguments: one code for every kind of bad input
@@ -15,6 +16,13 @@ EXIT_REFUSED = 2  # argparse's status for bad arguments: one code for every kind
 
 class Refused(ValueError):
     """The command cannot go on as asked; the message says what was expected."""
+
+
+def refuse_a_file_for_a_folder(path: str | Path, expected: str, named: str | None = None) -> None:
+    """Refuse ``path`` if it is a file where a folder (made if missing) is expected, before any work: the
+    folder's first use would fail with a traceback, late. ``named``: how the message names it (default: the path)."""
+    if Path(path).exists() and not Path(path).is_dir():
+        raise Refused(f"{named or path} is a file; expected {expected} (made if missing)")
 
 
 def report_refused(e: Exception) -> int:

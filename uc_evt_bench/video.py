@@ -27,7 +27,7 @@ from uc_evt_bench.agents.protocol import observes_rgb
 from uc_evt_bench.envs.tracking_env import DT_S
 from uc_evt_bench.jsonfile import write_json
 from uc_evt_bench.leaderboard.traces import TRACE_VERSION
-from uc_evt_bench.refusals import Refused, report_refused
+from uc_evt_bench.refusals import Refused, refuse_a_file_for_a_folder, report_refused
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.episode import Clock, check_env_arguments, make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
@@ -185,8 +185,8 @@ def main(argv: list[str] | None = None) -> int:
             raise Refused(f"no episode matches --condition {args.condition!r}")
         check_env_arguments(jobs)
         clock = Clock(latency_s=args.latency)
-        if (args.gif or not args.no_mp4) and args.out.exists() and not args.out.is_dir():
-            raise Refused(f"--out {args.out} is a file; expected a folder for the videos (made if missing)")
+        if args.gif or not args.no_mp4:
+            refuse_a_file_for_a_folder(args.out, "a folder for the videos", f"--out {args.out}")
         spec = resolve(args.agent)
         agent = build(spec)
         stored = {}

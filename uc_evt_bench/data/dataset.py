@@ -20,7 +20,7 @@ import numpy as np
 from minari.data_collector import EpisodeBuffer
 
 from uc_evt_bench.data.records import observation_space
-from uc_evt_bench.refusals import Refused
+from uc_evt_bench.refusals import Refused, refuse_a_file_for_a_folder
 
 DATA_FORMAT = "parquet"
 CONFIG_KEY = "uc_evt_collection"  # dataset metadata key holding the collection config as JSON
@@ -32,8 +32,7 @@ def datasets_root(root: str | Path | None):
     if root is None:
         yield
         return
-    if Path(root).exists() and not Path(root).is_dir():  # Minari would fail making its folders, with a traceback
-        raise Refused(f"{root} is a file; expected the folder that holds the datasets (made if missing)")
+    refuse_a_file_for_a_folder(root, "the folder that holds the datasets")  # before Minari fails making its folders
     old = os.environ.get("MINARI_DATASETS_PATH")
     os.environ["MINARI_DATASETS_PATH"] = str(Path(root).resolve())
     try:

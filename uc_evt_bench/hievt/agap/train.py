@@ -39,7 +39,7 @@ from uc_evt_bench.hievt.agap.plot import plot_curves
 from uc_evt_bench.hievt.agap.policy import AGAPPolicy
 from uc_evt_bench.hievt.agap.replay import OfflineData
 from uc_evt_bench.interrupts import Terminated, exit_code, interrupts_deferred, sigterm_as_interrupt
-from uc_evt_bench.refusals import Refused, exit_refused
+from uc_evt_bench.refusals import Refused, exit_refused, refuse_a_file_for_a_folder
 from uc_evt_bench.runner.results import cpu_kind
 
 CHECKPOINT_FORMAT = "agap-checkpoint-v1"
@@ -80,9 +80,7 @@ def load_data(cfg: TrainConfig, progress: bool = False) -> OfflineData:
 def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = True) -> Path:
     """Run (or resume) the training run ``cfg.run_dir`` up to ``cfg.updates`` updates; returns the run dir."""
     run = Path(cfg.run_dir)
-    if run.exists() and not run.is_dir():
-        raise TrainingRefused(f"--run-dir {run} is a file; expected a folder for the run's checkpoint, snapshots "
-                              "and log (made if missing)")
+    refuse_a_file_for_a_folder(run, "a folder for the run's checkpoint, snapshots and log", f"--run-dir {run}")
     run.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.threads)
     algo, rng = CQLSAC(cfg.agap, cfg.cql, cfg.seed), np.random.default_rng(cfg.seed)
@@ -289,7 +287,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with sigterm_as_interrupt():
             run = train(cfg)
-    except Refused as e:  # TrainingRefused, or a datasets folder that is a file
+    except Refused as e:  # TrainingRefused, or a file where a folder was expected
         exit_refused(e)
     except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: every finished update is in the checkpoint
         checkpoint = Path(cfg.run_dir) / "checkpoint.pt"
