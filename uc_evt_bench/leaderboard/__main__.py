@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from uc_evt_bench.leaderboard.verify import submission_folders, verify
+from uc_evt_bench.refusals import Refused, report_refused
 
 
 def parser() -> argparse.ArgumentParser:
@@ -50,9 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "verify" and args.replay < 0:
         p.error(f"--replay must be episodes >= 0 per results file (0: none), got {args.replay}")
     if args.command == "build" and not args.folder.is_dir():
-        print(f"error: {args.folder} is not a folder: build takes the leaderboard's folder of submissions "
-              "(default: leaderboard)", file=sys.stderr)
-        return 2
+        return report_refused(Refused(f"{args.folder} is not a folder: build takes the leaderboard's folder of "
+                                      "submissions (default: leaderboard)"))
     if args.command == "compare":
         from uc_evt_bench.leaderboard.compare import CompareError, compare_files, format_comparison
 
