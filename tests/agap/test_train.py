@@ -407,24 +407,19 @@ def test_bad_training_arguments_exit_2_saying_what_was_expected(tmp_path, capsys
         assert f"in {tmp_path}: make it with python -m uc_evt_bench.data.collect --dataset-id nowhere/none-v0" in err
 
 
-def test_a_file_as_run_dir_exits_2_saying_a_folder_was_expected(tmp_path, capsys):
+@pytest.mark.parametrize("flag, message", [
+    ("--run-dir", "error: --run-dir {file} is a file; expected a folder for the run's checkpoint, snapshots and log "
+                  "(made if missing)\n"),
+    ("--datasets-root", "error: {file} is a file; expected the folder that holds the datasets (made if missing)\n"),
+])
+def test_a_file_where_a_folder_is_expected_exits_2_and_is_left_as_it_was(tmp_path, capsys, flag, message):
     from uc_evt_bench.hievt.agap.train import main
 
-    (tmp_path / "notes.txt").write_text("a file, not a run folder\n")
+    file = tmp_path / "notes.txt"
+    file.write_text("a file, not a folder\n")
+    folders = {"--run-dir": str(tmp_path / "run"), "--datasets-root": str(tmp_path), flag: str(file)}
     with pytest.raises(SystemExit) as stop:
-        main(["--run-dir", str(tmp_path / "notes.txt"), "--datasets-root", str(tmp_path), "--updates", "1"])
+        main([arg for pair in folders.items() for arg in pair] + ["--updates", "1"])
     assert stop.value.code == 2
-    assert capsys.readouterr().err == (f"error: --run-dir {tmp_path / 'notes.txt'} is a file; expected a folder for "
-                                       "the run's checkpoint, snapshots and log (made if missing)\n")
-    assert (tmp_path / "notes.txt").read_text() == "a file, not a run folder\n"
-
-
-def test_a_file_as_datasets_root_exits_2_saying_a_folder_was_expected(tmp_path, capsys):
-    from uc_evt_bench.hievt.agap.train import main
-
-    (tmp_path / "datasets").write_text("a file, not the datasets' folder\n")
-    with pytest.raises(SystemExit) as stop:
-        main(["--run-dir", str(tmp_path / "run"), "--datasets-root", str(tmp_path / "datasets"), "--updates", "1"])
-    assert stop.value.code == 2
-    assert capsys.readouterr().err == (f"error: {tmp_path / 'datasets'} is a file; expected the folder that holds "
-                                       "the datasets (made if missing)\n")
+    assert capsys.readouterr().err == message.format(file=file)
+    assert file.read_text() == "a file, not a folder\n"
