@@ -32,6 +32,23 @@ def test_one_frames_grey_is_the_batch_formula_for_every_colour():
     assert grey(np.array([[[96, 110, 124]]], np.uint8))[0, 0] == 107
 
 
+@pytest.mark.parametrize("mask_input", ["categories", "target"])
+def test_the_control_loops_mask_plane_is_each_grey_levels_quotient(mask_input):
+    mask = np.repeat(np.arange(256, dtype=np.uint8), 16).reshape(64, 64, 1).repeat(3, axis=2)  # grey (v, v, v) is v
+    assert np.array_equal(grey(mask).ravel(), np.repeat(np.arange(256), 16))
+    plane = network_input_np("image", mask, (0.5, 0.5, 0.25, 0.5), mask_input)[0][0]
+    if mask_input == "categories":  # numpy's float32 quotient of each level, as the training data's mask_plane
+        expected = np.divide(grey(mask), np.float32(255.0), dtype=np.float32)
+    else:  # 1 on the target's white, 0 on every other level
+        expected = (grey(mask) == 255).astype(np.float32)
+    np.testing.assert_array_equal(plane, expected)
+    torch_x, _ = network_input("image", torch.from_numpy(grey(mask))[None, None],
+                               torch.tensor([[[0.5, 0.5, 0.25, 0.5]]]), mask_input)
+    torch_plane = torch_x[0, 0, 0].numpy()  # the training data's mask_plane
+    np.testing.assert_array_equal(plane, torch_plane)
+    assert plane[0, 0] == 0 and plane[-1, -1] == 1 and (mask_input == "target" or plane[32, 0] == np.float32(128 / 255))
+
+
 def test_control_loop_input_follows_each_new_goal_and_keeps_no_stale_plane():
     rng = np.random.default_rng(1)
     mask = rng.integers(0, 256, (64, 64, 3), dtype=np.uint8)
@@ -145,18 +162,29 @@ def test_an_agents_policy_runs_on_one_torch_thread_and_acts_as_the_file_says():
     np.testing.assert_array_equal(policy.act(mask, box), plain.act(mask, box))
 
 
-@pytest.mark.parametrize("weights", [lambda policy: policy.trunk.aligner.cnn[0].weight,  # a packed convolution's
-                                     lambda policy: policy.trunk.lstm.weight_hh_l0],  # the packed LSTM's
-                         ids=["convolution", "lstm"])
-def test_the_policy_packs_its_weights_again_once_they_change(weights):
+def _scaled_in_place(weight: torch.Tensor) -> None:  # a training step: the same tensor, its version counted
+    weight.mul_(1.5)
+
+
+def _scaled_data(weight: torch.Tensor) -> None:  # the tensor's data replaced, as Module._apply does: same version
+    weight.data = weight.data * 1.5
+
+
+@pytest.mark.parametrize("weights, change", [
+    (lambda policy: policy.trunk.aligner.cnn[0].weight, _scaled_in_place),  # the compiled convolutions'
+    (lambda policy: policy.trunk.lstm.weight_hh_l0, _scaled_in_place),  # the scripted tail's packed LSTM
+    (lambda policy: policy.trunk.aligner.cnn[5].weight, _scaled_in_place),  # the scripted tail's FC 256
+    (lambda policy: policy.actor.net[2].weight, _scaled_in_place),  # the scripted tail's actor
+    (lambda policy: policy.trunk.lstm.weight_ih_l0, _scaled_data)], ids=["convolution", "lstm", "fc", "actor", "data"])
+def test_the_policy_packs_its_weights_again_once_they_change(weights, change):
     mask = np.zeros((64, 64, 3), np.uint8)
     mask[20:40, 28:36] = 255
     box = (0.5, 0.6, 0.2, 0.4)
     policy, fresh = load_policy(DEFAULT_WEIGHTS), load_policy(DEFAULT_WEIGHTS)
     policy.act(mask, box)  # packs the weights as they are
-    with torch.no_grad():  # a training step changes them in place
+    with torch.no_grad():
         for model in (policy, fresh):
-            weights(model).mul_(1.5)
+            change(weights(model))
     policy.reset()
     # two steps: from the zero state the recurrent weights have nothing to act on until the second
     expected = [fresh.act(mask, box) for _ in range(2)]
@@ -179,3 +207,42 @@ def test_the_env_command_is_numpys_float32_quotient_and_clip():
         np.testing.assert_array_equal(policy._env_command(action), expected)
     # by hand: 0.45 / 0.9 is 0.5 once rounded to float32; 0.95 / 0.9 clips to 1
     np.testing.assert_array_equal(policy._env_command(np.float32([0.45, -0.95])), np.float32([0.5, -1.0]))
+
+
+def _new_parameter(policy: AGAPPolicy, weight: torch.Tensor) -> None:
+    policy.actor.net[2].weight = torch.nn.Parameter(weight)
+
+
+def _new_layer(policy: AGAPPolicy, weight: torch.Tensor) -> None:
+    layer = policy.actor.net[2]
+    new = torch.nn.Linear(layer.in_features, layer.out_features)
+    with torch.no_grad():
+        new.weight.copy_(weight)
+        new.bias.copy_(layer.bias)
+    policy.actor.net[2] = new
+
+
+@pytest.mark.parametrize("assign", [_new_parameter, _new_layer])
+def test_the_policy_reads_a_parameter_or_module_assigned_after_its_first_step(assign):
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[20:40, 28:36] = 255
+    box = (0.5, 0.6, 0.2, 0.4)
+    policy, fresh = load_policy(DEFAULT_WEIGHTS), load_policy(DEFAULT_WEIGHTS)
+    policy.act(mask, box)  # gathers and packs the modules as they are
+    for model in (policy, fresh):
+        assign(model, model.actor.net[2].weight.detach() * 1.5)
+    fresh.reset()
+    policy.reset()
+    expected = fresh.act(mask, box)
+    np.testing.assert_array_equal(policy.act(mask, box), expected)
+    assert not np.array_equal(load_policy(DEFAULT_WEIGHTS).act(mask, box), expected)  # the change matters
+
+
+def test_the_shipped_policy_takes_the_compiled_convolutions_and_the_scripted_tail():
+    policy = load_control_policy(DEFAULT_WEIGHTS)
+    mask = np.zeros((64, 64, 3), np.uint8)
+    policy.act(mask, (0.5, 0.6, 0.2, 0.4))
+    compiled_convolutions = policy._packed[id(policy.trunk.aligner.cnn)][1]
+    scripted_tail = policy._packed[id(policy.actor.net)][1]
+    assert isinstance(compiled_convolutions, torch.jit.ScriptModule)  # oneDNN Graph's stack
+    assert scripted_tail is not None  # FC 256, the LSTM and the actor in one graph

@@ -24,15 +24,19 @@ SEEN_HALF_LIFE = 20  # steps (2 s at the env's 10 Hz) over which the last-seen p
 NO_BOX = (0.0, 0.0, 0.0, 0.0)  # the last-seen box before the target was first seen: a plane of zeros
 TURN_DEG_PER_COMMAND = 3.0  # the env's turn command 1 is 30 deg/s (ANGULAR_SCALE_DPS) over a 0.1 s step
 _HALF_VIEW_TAN = math.tan(math.radians(CAMERA_HFOV_DEG / 2))
-_GREY_ROW = np.array([GREY_WEIGHTS], np.float32)
+# cv2's weighted sum of one frame's colours in 256ths, less a half and a 512th: cv2 rounds to the nearest byte, and
+# the sum, x / 256 for an integer x below 2^16, is exact in float32 and never a 512th from a half, so the rounding
+# gives x >> 8 for every colour (tests/agap/test_inference_path.py)
+_GREY_ROW = np.array([[*(w / 256 for w in GREY_WEIGHTS), -0.5 + 1 / 512]], np.float32)
+# the mask plane's value of each grey level, each numpy's float32 quotient as network_input_nhwc divided it before
+_PLANE_OF_GREY = {"categories": np.arange(256, dtype=np.uint8) / np.float32(255.0),
+                  "target": (np.arange(256) == TARGET_GREY).astype(np.float32)}
 
 
 def grey(mask: np.ndarray) -> np.ndarray:
     """(..., S, S, 3) uint8 mask → (..., S, S) uint8 luminance."""
-    if mask.ndim == 3:  # one frame (the control loop): cv2's weighted sum, ~2.5x faster; sums below 2^16 are exact
-        # in float32, and x / 256 truncated is x >> 8, so the same bits for every colour
-        # (tests/agap/test_inference_path.py)
-        return (cv2.transform(mask.astype(np.float32), _GREY_ROW) * np.float32(1 / 256)).astype(np.uint8)
+    if mask.ndim == 3 and mask.dtype == np.uint8:  # one frame (the control loop): one cv2 call, ~3x faster
+        return cv2.transform(mask, _GREY_ROW)
     m = mask.astype(np.uint16)
     w = GREY_WEIGHTS
     return ((m[..., 0] * w[0] + m[..., 1] * w[1] + m[..., 2] * w[2]) >> 8).astype(np.uint8)
@@ -210,10 +214,7 @@ def network_input_nhwc(goal_input: str, mask: np.ndarray, box, mask_input: str =
     size, image_goal = mask.shape[0], goal_input == "image"
     g = grey(mask) if grey_mask is None else grey_mask
     x = np.zeros((1, size, size, 1 + image_goal + (seen is not None)), np.float32)
-    if mask_input == "target":
-        x[0, :, :, 0] = g == TARGET_GREY
-    else:
-        np.divide(g, np.float32(255.0), out=x[0, :, :, 0], dtype=np.float32)
+    x[0, :, :, 0] = cv2.LUT(g, _PLANE_OF_GREY[mask_input])  # a table of 256 values: faster than dividing each pixel
     if seen is not None:
         seen_box, value = seen
         rows, cols = box_slices(tuple(float(v) for v in seen_box), size)

@@ -7,15 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from uc_evt_bench.atomic_write import save_torch_atomically
 from uc_evt_bench.hievt.agap.config import AGAPConfig
+from uc_evt_bench.hievt.agap.control_weights import ControlWeights, gather_control_weights
 from uc_evt_bench.hievt.agap.fused_convs import fused_conv_relus
 from uc_evt_bench.hievt.agap.inputs import LastSeen, grey, network_input, network_input_nhwc
 from uc_evt_bench.hievt.agap.networks import RecurrentTrunk, TanhGaussianActor
 from uc_evt_bench.hievt.agap.packed_conv import conv_relu, packed_conv_relu
 from uc_evt_bench.hievt.agap.packed_lstm import lstm_step, packed_lstm_step
+from uc_evt_bench.hievt.agap.scripted_tail import scripted_tail, tail_reference
 from uc_evt_bench.hievt.agap.storage import stored_state, widened_state
 
 POLICY_FORMAT = "agap-policy-v1"
@@ -34,6 +35,7 @@ class AGAPPolicy:
         # shipped variant can be told from its file; None for files written before session 15.
         self.training = training
         self._packed: dict[int, tuple] = {}  # id(module) -> (what it was made for, its packing or None)
+        self._control_weights: ControlWeights | None = None  # what the control step reads, gathered once
         self.reset()
 
     def reset(self) -> None:
@@ -57,10 +59,8 @@ class AGAPPolicy:
         # The control-loop path: one frame, the actor's mode, no log-probability.
         x, goal = network_input_nhwc(goal_input, mask, goal_box, self.cfg.mask_input, seen, grey_mask=g)
         goal = None if goal is None else torch.from_numpy(goal)[None]
-        h = self._control_step(torch.from_numpy(x).permute(0, 3, 1, 2), goal)  # channels_last's layout, no copy
-        actor_in, _, actor_out = self.actor.net
-        mean = F.linear(F.relu(F.linear(h, actor_in.weight, actor_in.bias)), actor_out.weight, actor_out.bias)
-        return self._executed(self._env_command(torch.tanh(mean[: self.cfg.action_dim]).numpy()))
+        action = self._control_step(torch.from_numpy(x).permute(0, 3, 1, 2), goal)  # channels_last's layout, no copy
+        return self._executed(self._env_command(action.numpy()))
 
     def _executed(self, action: np.ndarray) -> np.ndarray:
         """``action``, which the env is taken to execute: a turned last-seen box follows its turn command."""
@@ -69,25 +69,35 @@ class AGAPPolicy:
         return action
 
     def _control_step(self, frames: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
-        """The trunk's forward pass on one frame, (1, P, S, S) → LSTM output (H,), its state carried: the same
-        kernels on the same tensors as the modules', so the same bits (tests/agap/test_inference_path.py), less the
-        modules' Python and per-call setup around them (``scripts/bench_agap.py --against-modules`` times both): the
-        convolutions compiled once by oneDNN Graph (``fused_convs``), else each packed once (``packed_conv``), and the
-        LSTM's weights packed once (``packed_lstm``)."""
-        cnn = self.trunk.aligner.cnn
-        conv1, _, conv2, _, _, fc, _ = cnn
-        weights = [w for conv in (conv1, conv2) for w in (conv.weight, conv.bias) if w is not None]
-        fused = self._packed_for(cnn, weights, frames, lambda _, like: fused_conv_relus((conv1, conv2), like))
-        hidden = fused(frames) if fused is not None else self._conv_relu(conv2, self._conv_relu(conv1, frames))
-        features = hidden.flatten(1)
-        if goal is not None:  # the vector goal joins the features before FC 256 (GoalStateAligner.forward)
-            features = torch.cat([features, goal.to(features.dtype)], dim=-1)
-        z = F.relu(F.linear(features, fc.weight, fc.bias))
+        """The trunk's and the actor's forward pass on one frame, (1, P, S, S) → the actor's tanh'd mean (A,), the
+        LSTM's state carried: the same kernels on the same tensors as the modules', so the same bits
+        (tests/agap/test_inference_path.py), less the modules' Python and per-call setup around them
+        (``scripts/bench_agap.py --against-modules`` times both): the convolutions compiled once by oneDNN Graph
+        (``fused_convs``), else each packed once (``packed_conv``); the rest one TorchScript graph
+        (``scripted_tail``), else Python with the LSTM's weights packed once (``packed_lstm``)."""
+        read = self._control_weights
+        if read is None or not read.current(self.trunk, self.actor):
+            read = self._control_weights = gather_control_weights(self.trunk, self.actor)
+        fused = self._packed_for(read.cnn, read.conv_weights, frames,
+                                 lambda _, like: fused_conv_relus(read.convs, like))
+        if fused is None:
+            conv1, conv2 = read.convs
+            hidden = self._conv_relu(conv2, self._conv_relu(conv1, frames))
+        else:
+            hidden = fused(frames)
+        lstm, fc, actor = read.lstm, read.fc, read.actor_net
         if self._state is None:  # nn.LSTM's own start: zeros
-            zeros = z.new_zeros(self.trunk.lstm.num_layers, 1, self.trunk.lstm.hidden_size)
+            zeros = hidden.new_zeros(lstm.num_layers, 1, lstm.hidden_size)
             self._state = (zeros, zeros)
-        h, self._state = self._lstm_step(z[None], self._state)
-        return h[0, 0]
+        goal_dim = None if goal is None else goal.shape[-1]
+        tail = self._packed_for(actor, read.tail_weights, hidden,
+                                lambda _, like: scripted_tail(fc, lstm, actor, self.cfg.action_dim, like, goal_dim))
+        if tail is None:
+            action, self._state = tail_reference(fc, self._lstm_step, actor, self.cfg.action_dim, hidden, goal,
+                                                 self._state)
+        else:
+            action, self._state = tail(hidden, goal, self._state)
+        return action
 
     def _conv_relu(self, conv: torch.nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
         """``relu(conv(x))``, by a packed convolution (``packed_conv``) where it gives ``F.conv2d``'s bits."""
@@ -105,7 +115,8 @@ class AGAPPolicy:
         """``make(module, like)``: a packing of ``module``'s weights for inputs laid out as ``like``, or None; made
         again once the weights change (a training run's evaluations change them in place after each update) or the
         input's layout does."""
-        key = (tuple((id(w), w._version) for w in weights), like.shape, like.stride())
+        # a weight's data assigned anew (``module.double()``) keeps its version: its data pointer tells
+        key = (tuple((id(w), w._version, w.data_ptr()) for w in weights), like.shape, like.stride())
         made = self._packed.get(id(module))
         if made is None or made[0] != key:
             made = self._packed[id(module)] = (key, make(module, like))
