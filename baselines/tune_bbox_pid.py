@@ -20,7 +20,8 @@ from uc_evt_bench.runner.episode import make_env, run_episode
 from uc_evt_bench.runner.metrics import summarise
 from uc_evt_bench.runner.protocols import make_jobs
 
-SPEED_KP, ANGLE_KP = (1.0, 3.0, 6.0), (0.5, 1.0, 2.0)  # the first round; the second was --speed 6 10 15 --angle 0.7 1 1.4
+# the first round; the second was --speed 6 10 15 --angle 0.7 1 1.4
+SPEED_KP, ANGLE_KP = (1.0, 3.0, 6.0), (0.5, 1.0, 2.0)
 
 
 def candidates(speed_kp=SPEED_KP, angle_kp=ANGLE_KP) -> list[BBoxPIDConfig]:

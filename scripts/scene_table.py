@@ -41,7 +41,8 @@ def layout_stats(env) -> dict:
     """Elevation levels and obstacle cover of the env's current layout (after a reset)."""
     world = env.unwrapped.world
     grid = world.scene.grid
-    return {"levels": elevation_levels(grid.height_m, world.planner.free), "cover": float(grid.blocked[1:-1, 1:-1].mean())}
+    return {"levels": elevation_levels(grid.height_m, world.planner.free),
+            "cover": float(grid.blocked[1:-1, 1:-1].mean())}
 
 
 def oracle_run(env_id: str, speed: float, episodes: int, oracle: str = "pid", first_seed: int = FIRST_SEED,

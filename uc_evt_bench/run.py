@@ -41,7 +41,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", default=None, help='extra env arguments as JSON, e.g. \'{"max_steps": 100}\'')
     timing = p.add_mutually_exclusive_group()
     timing.add_argument("--realtime", action="store_true",
-                        help="charge the agent's measured compute time: steps that pass meanwhile repeat its last action")
+                        help="charge the agent's measured compute time: "
+                             "steps that pass meanwhile repeat its last action")
     timing.add_argument("--latency", type=float, default=None, metavar="SECONDS",
                         help="charge a fixed compute time per decision instead (e.g. 2.63 for 0.38 FPS)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table")

@@ -114,7 +114,8 @@ class GifFrames:
                        optimize=True)
 
 
-def record_episode(agent, agent_name: str, job: EpisodeJob, protocol: str, sinks: list[Callable], clock: Clock = Clock()):
+def record_episode(agent, agent_name: str, job: EpisodeJob, protocol: str, sinks: list[Callable],
+                   clock: Clock = Clock()):
     """Play one job as the runner would, sending each picture to every sink; returns (record, trace entry)."""
     env = make_env(job, rgb=observes_rgb(agent), render_mode="rgb_array" if sinks else None)
     log = StepLog(env, (lambda step, frame: [sink(step, frame) for sink in sinks]) if sinks else None)

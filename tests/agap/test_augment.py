@@ -66,7 +66,8 @@ def _seen_batch(masks: np.ndarray) -> SequenceBatch:
     n, length = masks.shape[:2]
     z = torch.zeros
     return SequenceBatch(torch.from_numpy(masks), z(n, length, 4), z(n, length), z(n, length - 1, 2),
-                         z(n, length - 1), z(n, length - 1, dtype=torch.bool), torch.ones(n, length - 1, dtype=torch.bool),
+                         z(n, length - 1), z(n, length - 1, dtype=torch.bool),
+                         torch.ones(n, length - 1, dtype=torch.bool),
                          torch.from_numpy(np.stack([b for b, _ in planes])),
                          torch.from_numpy(np.stack([w for _, w in planes])))
 

@@ -21,7 +21,8 @@ def test_inputs_grey_mask_and_goal_plane():
     plane = goal_plane(torch.tensor([0.5, 0.5, 0.5, 0.5]), 4)  # pixel centres 0.125 .. 0.875: the middle 2×2
     assert plane.tolist() == [[0, 0, 0, 0], [0, 1, 1, 0], [0, 1, 1, 0], [0, 0, 0, 0]]
     x = planes(torch.full((3, 64, 64), 255, dtype=torch.uint8), torch.tensor([0.5, 0.5, 0.1, 0.2]).expand(3, 4))
-    assert x.shape == (3, 2, 64, 64) and x[:, 0].eq(1).all() and x[0, 1].sum() == 6 * 12  # centres within ±0.05 and ±0.1 of 0.5
+    # centres within ±0.05 and ±0.1 of 0.5
+    assert x.shape == (3, 2, 64, 64) and x[:, 0].eq(1).all() and x[0, 1].sum() == 6 * 12
 
 
 def test_layers_are_the_papers():

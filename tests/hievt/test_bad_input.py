@@ -43,7 +43,8 @@ def test_a_backend_bug_is_a_logged_rejection_not_a_crash(aligner, monkeypatch, c
         goal = aligner.align("move closer", CURRENT)
     assert not goal.accepted and goal.bbox == CURRENT
     assert goal.reason == "embedded backend failed: ZeroDivisionError: division by zero"
-    assert [r.getMessage() for r in caplog.records] == [f"instruction 'move closer' kept the current goal: {goal.reason}"]
+    assert [r.getMessage() for r in caplog.records] == ["instruction 'move closer' kept the current goal: "
+                                                         f"{goal.reason}"]
 
 
 def test_an_instruction_without_a_directive_is_rejected_without_a_warning(aligner, caplog):

@@ -27,7 +27,8 @@ def test_old_goal_is_served_while_a_slow_backend_works(chat_server):
         assert service.busy
         assert service.wait_idle(timeout_s=5)
         new = service.latest()
-        assert new is not first and new.bbox == pytest.approx((0.5, current[1] + 0.02, current[2] + 0.03, current[3] + 0.1))
+        assert new is not first and new.bbox == pytest.approx((0.5, current[1] + 0.02, current[2] + 0.03,
+                                                               current[3] + 0.1))
 
 
 def test_failing_backend_keeps_the_goal_and_records_why(chat_server):

@@ -89,5 +89,6 @@ def test_a_paper_tables_file_without_what_the_tables_read_is_refused_with_what_w
 def test_column_titles():
     from uc_evt_bench.leaderboard.tables import short
 
-    assert [short(k) for k in ("UCEVT-Suburb-v0", "UCEVT-FlexibleRoom-v0[speed=2.0]", "UCEVT-FlexibleRoom-v0[switches=1]",
+    assert [short(k) for k in ("UCEVT-Suburb-v0", "UCEVT-FlexibleRoom-v0[speed=2.0]",
+                               "UCEVT-FlexibleRoom-v0[switches=1]",
                                "UCEVT-FlexibleRoom-v0[switches=3]")] == ["Suburb", "2.0 m/s", "1 switch", "3 switches"]

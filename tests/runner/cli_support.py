@@ -36,8 +36,8 @@ def cli_env(extra_path: Path | None = None, **variables: str) -> dict:
 
 def run_cli(*args: str, cwd: Path, extra_path: Path | None = None, timeout: float = 120,
             **variables: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "uc_evt_bench.run", *args], cwd=cwd, env=cli_env(extra_path, **variables),
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "uc_evt_bench.run", *args], cwd=cwd,
+                          env=cli_env(extra_path, **variables), capture_output=True, text=True, timeout=timeout)
 
 
 def load(path: Path) -> dict:

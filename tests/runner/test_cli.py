@@ -35,8 +35,8 @@ class Crashes:
 
 def test_agent_file_by_path_writes_the_public_results_file(agent_file, tmp_path):
     out = tmp_path / "res.json"
-    proc = run_cli("--agent", f"{agent_file}:Forward", "--episodes", "2", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT,
-                   "--out", str(out), cwd=tmp_path)
+    proc = run_cli("--agent", f"{agent_file}:Forward", "--episodes", "2", "--workers", "1", "--scenes", "FlexibleRoom",
+                   "--env-kwargs", SHORT, "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     doc = load(out)
     assert doc["schema_version"] == SCHEMA_VERSION and doc["complete"] is True
@@ -97,13 +97,13 @@ def _run_until_interrupted(out, tmp_path, sig, workers):
 @pytest.mark.parametrize("sig, workers", [(signal.SIGINT, "2"), (signal.SIGTERM, "2"), (signal.SIGKILL, "1")])
 def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig, workers):
     full, part = tmp_path / "full.json", tmp_path / "part.json"
-    assert run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
-                   LONGER, "--out", str(full), "--quiet", cwd=tmp_path).returncode == 0
+    assert run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes",
+                   "FlexibleRoom", "--env-kwargs", LONGER, "--out", str(full), "--quiet", cwd=tmp_path).returncode == 0
     code = _run_until_interrupted(part, tmp_path, sig, workers)
     kept = load(part)
     assert code != 0 and not kept["complete"] and 1 <= len(kept["episodes"]) < 8
-    proc = run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
-                   LONGER, "--out", str(part), "--quiet", cwd=tmp_path)
+    proc = run_cli("--agent", "baselines.bbox_pid:BBoxPID", "--episodes", "8", "--workers", "1", "--scenes",
+                   "FlexibleRoom", "--env-kwargs", LONGER, "--out", str(part), "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     resumed = load(part)
     assert [r["seed"] for r in resumed["episodes"]] == list(range(1000000, 1000008))  # none lost, none twice
@@ -113,10 +113,10 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig, work
 
 def test_resume_with_other_settings_is_refused(tmp_path):
     out = tmp_path / "r.json"
-    assert run_cli("--agent", "random", "--episodes", "1", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out),
-                   "--quiet", cwd=tmp_path).returncode == 0
-    proc = run_cli("--agent", "random", "--episodes", "1", "--workers", "1", "--seed", "5", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT,
-                   "--out", str(out), "--quiet", cwd=tmp_path)
+    assert run_cli("--agent", "random", "--episodes", "1", "--workers", "1", "--scenes", "FlexibleRoom", "--env-kwargs",
+                   SHORT, "--out", str(out), "--quiet", cwd=tmp_path).returncode == 0
+    proc = run_cli("--agent", "random", "--episodes", "1", "--workers", "1", "--seed", "5", "--scenes", "FlexibleRoom",
+                   "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path)
     assert proc.returncode == 2 and "different 'run'" in proc.stderr and "--overwrite" in proc.stderr
 
 
@@ -142,7 +142,8 @@ def test_dead_worker_keeps_finished_episodes_and_resume_completes(tmp_path):
     path = tmp_path / "crashes.py"
     path.write_text(CRASHING)
     out, clean = tmp_path / "r.json", tmp_path / "clean.json"
-    args = ("--agent", f"{path}:Crashes", "--episodes", "6", "--workers", "2", "--scenes", "FlexibleRoom", "--env-kwargs", SHORT, "--quiet")
+    args = ("--agent", f"{path}:Crashes", "--episodes", "6", "--workers", "2", "--scenes", "FlexibleRoom",
+            "--env-kwargs", SHORT, "--quiet")
     proc = run_cli(*args, "--out", str(out), cwd=tmp_path, CRASH_MODE="exit")
     assert proc.returncode == 1 and "worker process running agent" in proc.stderr and "died" in proc.stderr
     kept = load(out)["episodes"]
@@ -157,8 +158,8 @@ def test_dead_worker_keeps_finished_episodes_and_resume_completes(tmp_path):
 def test_fixed_latency_repeats_the_previous_action(tmp_path):
     # 0.25 s per decision at 10 Hz: each decision costs 2 stale steps + 1 step, so 30 steps are 10 decisions.
     out = tmp_path / "r.json"
-    proc = run_cli("--agent", "state-pid", "--episodes", "1", "--workers", "1", "--latency", "0.25", "--scenes", "FlexibleRoom", "--env-kwargs",
-                   SHORT, "--out", str(out), "--quiet", cwd=tmp_path)
+    proc = run_cli("--agent", "state-pid", "--episodes", "1", "--workers", "1", "--latency", "0.25", "--scenes",
+                   "FlexibleRoom", "--env-kwargs", SHORT, "--out", str(out), "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     doc = load(out)
     [r] = doc["episodes"]

@@ -38,7 +38,8 @@ def test_installed_distribution_registers_by_entry_point(tmp_path, monkeypatch):
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: thirdparty-tracker\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text("[uc_evt_bench.agents]\nthird-party = thirdparty_tracker:Tracker\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    assert [ep.value for ep in entry_points(group="uc_evt_bench.agents", name="third-party")] == ["thirdparty_tracker:Tracker"]
+    assert [ep.value for ep in entry_points(group="uc_evt_bench.agents",
+                                            name="third-party")] == ["thirdparty_tracker:Tracker"]
     spec = resolve("third-party")
     assert spec.source == "entry point (thirdparty-tracker)"
     assert type(build(spec)).__name__ == "RandomAgent"

@@ -7,10 +7,12 @@ from uc_evt_bench.runner.metrics import (accumulated_reward, aggregate, bootstra
 
 
 def rec(env="UCEVT-A-v0", ret=0.0, length=500, max_steps=500, condition="default", seed=0):
-    return {"env_id": env, "return": ret, "length": length, "max_steps": max_steps, "condition": condition, "seed": seed}
+    return {"env_id": env, "return": ret, "length": length, "max_steps": max_steps, "condition": condition,
+            "seed": seed}
 
 
-RECORDS = [rec(ret=300.0, length=500), rec(ret=100.0, length=250), rec(ret=-20.0, length=60), rec(ret=120.0, length=500)]
+RECORDS = [rec(ret=300.0, length=500), rec(ret=100.0, length=250), rec(ret=-20.0, length=60),
+           rec(ret=120.0, length=500)]
 
 
 def test_point_estimates_count_every_episode_short_ones_included():

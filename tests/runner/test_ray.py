@@ -5,7 +5,8 @@ import pytest
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.results import deterministic_view
 
-ray = pytest.importorskip("ray", reason="ray is not installed (pip install 'uc-evt-bench[ray]'; Ray core, not ray[rllib])")
+ray = pytest.importorskip("ray",
+                          reason="ray is not installed (pip install 'uc-evt-bench[ray]'; Ray core, not ray[rllib])")
 
 
 def test_ray_matches_the_process_pool(tmp_path, monkeypatch):

@@ -9,7 +9,8 @@ from uc_evt_bench.agents.observation import GoalObservation, InstructionEncoder
 from uc_evt_bench.agents.sb3 import SB3Agent, load_sb3_policy
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 
-sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed (pip install 'uc-evt-bench[sb3]')")
+sb3 = pytest.importorskip("stable_baselines3",
+                          reason="stable-baselines3 is not installed (pip install 'uc-evt-bench[sb3]')")
 
 
 @pytest.fixture(autouse=True)

@@ -30,7 +30,8 @@ def _build(client, grid, *raw):
 def test_stairs_rise_linearly_along_their_axis(client):
     grid = _grid()
     # 0 -> 1.2 m over y in [-2, 2]: 0.3 m of height per metre; cell centres at y = -1.9, -1.7, ...
-    bodies, sloped = _build(client, grid, {"type": "stairs", "x": 0, "y": 0, "hx": 1, "hy": 2, "top_m": 1.2, "axis": "+y"})
+    bodies, sloped = _build(client, grid, {"type": "stairs", "x": 0, "y": 0, "hx": 1, "hy": 2, "top_m": 1.2,
+                                           "axis": "+y"})
     assert len(bodies) == 4  # ceil(1.2 / 0.3) drawn steps
     assert grid.ground(0.0, -1.9) == pytest.approx(0.03, abs=1e-5)
     assert grid.ground(0.0, 0.1) == pytest.approx(0.63, abs=1e-5)

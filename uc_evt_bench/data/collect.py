@@ -45,7 +45,8 @@ class CollectConfig:
 
     def __post_init__(self):
         if not (isinstance(self.base_seed, int) and self.base_seed >= 0):
-            raise ValueError(f"base_seed must be an int >= 0 (episode k's seed is base_seed + k), got {self.base_seed!r}")
+            raise ValueError("base_seed must be an int >= 0 (episode k's seed is base_seed + k), "
+                             f"got {self.base_seed!r}")
 
     def check_env(self) -> None:
         """Make and reset the env once here, so that a bad env id or argument is one clear ``ValueError`` before
@@ -138,7 +139,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--steps", type=int, required=True, help="stop once the dataset holds this many steps")
     p.add_argument("--workers", type=int, default=1, help="parallel collection processes")
     p.add_argument("--dataset-id", default=DEFAULT_DATASET_ID, help="Minari dataset id")
-    p.add_argument("--root", default=None, help="Minari datasets folder (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
+    p.add_argument("--root", default=None,
+                   help="Minari datasets folder (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
     p.add_argument("--env-id", default=CollectConfig.env_id)
     p.add_argument("--env-kwargs", default="{}",
                    help=f'JSON over the defaults {json.dumps(TRAIN_ENV_KWARGS)}, e.g. \'{{"obs_size": 96}}\'')

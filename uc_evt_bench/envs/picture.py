@@ -34,7 +34,8 @@ def env_picture(env) -> np.ndarray:
 
 
 def top_down(world, goal_rho_cm: float, goal_theta_deg: float) -> np.ndarray:
-    """A PANEL×PANEL BGR map: ground height, obstacles, cars, people, the tracker with its view sector, the goal spot."""
+    """A PANEL×PANEL BGR map: ground height, obstacles, cars, people, the tracker with its view sector,
+    the goal spot."""
     grid = world.scene.grid
     nx, ny = grid.shape
     heights = grid.height_m

@@ -178,7 +178,8 @@ class UCEVTEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, scene: str | SceneSpec = "flexible_room", obs_size: int = 64, rgb: bool = False,
-                 depth: bool = False, render_mode: str | None = None, instructions: str | Path | Sequence[dict] | None = None,
+                 depth: bool = False, render_mode: str | None = None,
+                 instructions: str | Path | Sequence[dict] | None = None,
                  n_switches: int = 4, relative_share: float = 0.0, distractors: int | None = None,
                  target_speed_mps: float | None = None, randomise: bool | None = None, layout_seed: int = 0,
                  theta_max_deg: float = rules.THETA_MAX_DEG, max_steps: int = 500, user: str | None = None):
@@ -299,7 +300,8 @@ class UCEVTEnv(gym.Env):
 
     @staticmethod
     def _check_action(action) -> tuple[float, float]:
-        if isinstance(action, np.ndarray) and action.shape == (2,) and action.dtype.kind == "f":  # the common case, without conversions
+        # the common case, without conversions
+        if isinstance(action, np.ndarray) and action.shape == (2,) and action.dtype.kind == "f":
             a = action
         else:
             try:

@@ -187,7 +187,8 @@ class SemanticSpatialGoalAligner:
                     goal, iou, replaced = correct(goal, retrieved, self.config.iou_threshold)
                     if replaced:
                         source = "retrieval"
-                        reason = f"IoU {iou:.2f} <= {self.config.iou_threshold} with memory entry {entry.text!r}: corrected"
+                        reason = (f"IoU {iou:.2f} <= {self.config.iou_threshold} with memory entry "
+                                  f"{entry.text!r}: corrected")
         if goal is None:
             why = "no spatial directive understood (distance or direction); current goal kept"
             return self._rejected(start, box, why, target, tuple(notes))

@@ -100,7 +100,8 @@ class SentenceEncoder:
 
         def run(ids, mask):
             with torch.inference_mode():
-                return model(input_ids=torch.from_numpy(ids), attention_mask=torch.from_numpy(mask)).last_hidden_state.numpy()
+                return model(input_ids=torch.from_numpy(ids),
+                             attention_mask=torch.from_numpy(mask)).last_hidden_state.numpy()
 
         return run
 
@@ -118,7 +119,8 @@ class SentenceEncoder:
 
     def _onnx_path(self) -> Path:
         weights = self.model_dir / "model.safetensors"
-        stamp = f"{weights.resolve()}:{weights.stat().st_size}:{weights.stat().st_mtime_ns}" if weights.exists() else str(self.model_dir)
+        stamp = (f"{weights.resolve()}:{weights.stat().st_size}:{weights.stat().st_mtime_ns}" if weights.exists()
+                 else str(self.model_dir))
         digest = hashlib.sha256(stamp.encode()).hexdigest()[:16]
         root = Path(os.environ.get("HIEVT_CACHE_DIR", Path.home() / ".cache" / "uc_evt_bench"))
         return root / f"encoder-{digest}.onnx"
@@ -142,7 +144,8 @@ def _export_onnx(model_dir: Path, path: Path) -> None:
 
     ids = torch.ones((1, 12), dtype=torch.long)
     buffer = io.BytesIO()  # ~90 MB: the model fits one protobuf file, no external data
-    with warnings.catch_warnings():  # the TorchScript exporter announces its own deprecation; its output is checked in tests
+    # the TorchScript exporter announces its own deprecation; its output is checked in tests
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         _export(_Hidden(model), ids, buffer)
     write_bytes_atomically(path, buffer.getvalue())

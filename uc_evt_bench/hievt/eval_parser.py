@@ -128,7 +128,8 @@ def format_report(report: dict, title: str) -> str:
     """A Markdown table of the report."""
     lines = [f"### {title}", "", "| group | n | paper rule | geometric |", "|---|---|---|---|"]
     for name, g in list(report["groups"].items()) + [("**all**", report["total"])]:
-        lines.append(f"| {name} | {g['n']} | {100 * g['paper'] / g['n']:.1f} % | {100 * g['geometric'] / g['n']:.1f} % |")
+        lines.append(f"| {name} | {g['n']} | {100 * g['paper'] / g['n']:.1f} % | "
+                     f"{100 * g['geometric'] / g['n']:.1f} % |")
     lat = report["latency_ms"]
     lines += ["", "latency per instruction [ms]: " + ", ".join(f"{k} {v:.2f}" for k, v in lat.items())]
     return "\n".join(lines)
@@ -158,7 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         aligner.align("warm up the encoder", None)
     items = json.loads(args.instructions.read_text())["instructions"]
     report = evaluate(aligner, items, args.samples, args.seed)
-    print(format_report(report, f"{args.backend} backend on {args.instructions.name}, {args.samples} samples, seed {args.seed}"))
+    print(format_report(report, f"{args.backend} backend on {args.instructions.name}, {args.samples} samples, "
+                                f"seed {args.seed}"))
     if args.show_failures:
         for f in report["failures"]:
             print(json.dumps(f))

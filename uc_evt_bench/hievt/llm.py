@@ -109,7 +109,8 @@ class OpenAIChatBackend:
     def __init__(self, base_url: str | None = None, model: str | None = None, api_key: str | None = None,
                  timeout_s: float | None = None, temperature: float = 0.0, max_tokens: int = 400):
         env = os.environ.get
-        self.base_url = (base_url or env("HIEVT_OPENAI_BASE_URL") or env("OPENAI_BASE_URL") or "https://api.openai.com/v1").rstrip("/")
+        self.base_url = (base_url or env("HIEVT_OPENAI_BASE_URL") or env("OPENAI_BASE_URL")
+                         or "https://api.openai.com/v1").rstrip("/")
         self.model = model or env("HIEVT_OPENAI_MODEL") or "gpt-4o"
         self.api_key = api_key if api_key is not None else (env("HIEVT_OPENAI_API_KEY") or env("OPENAI_API_KEY"))
         self.timeout_s = float(timeout_s if timeout_s is not None else env("HIEVT_OPENAI_TIMEOUT_S", "10"))

@@ -8,8 +8,8 @@ instead of the real one:
 - obstacles and the tracker's pose from ``uc_evt_bench.hievt.maskmap.MaskMap``;
 - the target where its last uncut box puts it (distance from the box's height, which may grow by at most 0.35 m
   over the last box recorded, however many steps ago: a box cut by an occluder reads far; a target seen again
-  after a gap is pinned that near until the bound catches up), carried on at its velocity over the last 2 s seen (at most 2 m/s)
-  for 3 s once hidden;
+  after a gap is pinned that near until the bound catches up), carried on at its velocity over the last 2 s seen
+  (at most 2 m/s) for 3 s once hidden;
 - no other people, no cars but those of the current view (in the map).
 
 It drives while the corridor watch (``uc_evt_bench.hievt.corridor.BlockedWalkWatch``) says the straight walk is

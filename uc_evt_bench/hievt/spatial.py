@@ -67,9 +67,11 @@ _THETA_RULES = [
      + r"(left|right)\b", "relative", "same"),
     (r"\balong " + _ART + r"(left|right)" + _SIDE_NOUN + r"?\b", "relative", "same"),
     (r"\b(left|right)ward\b", "relative", "same"),
-    (r"\b(?:(?:to|on|at) " + _ART + r")?(left|right)" + _SIDE_NOUN + r"? of " + _ART + r"(?:center|middle|frame|view|screen|image|picture)\b",
+    (r"\b(?:(?:to|on|at) " + _ART + r")?(left|right)" + _SIDE_NOUN + r"? of " + _ART
+     + r"(?:center|middle|frame|view|screen|image|picture)\b",
      "absolute", "same"),
-    (r"\b(?:on|at|in|onto|into|over on) " + _ART + r"(?:far |extreme )?(left|right)" + _SIDE_NOUN + r"?\b", "absolute", "same"),
+    (r"\b(?:on|at|in|onto|into|over on) " + _ART + r"(?:far |extreme )?(left|right)" + _SIDE_NOUN + r"?\b",
+     "absolute", "same"),
     (r"\b(?:to|toward|over to) " + _ART + r"(?:far |extreme )?(left|right)" + _SIDE_NOUN + r"\b", "decide+1", "same"),
     (r"\b(?:far |extreme )?(left|right)" + _SIDE_NOUN + r"\b", "absolute", "same"),
     (r"\b(?:dead |right |directly |exactly |squarely )?(?:in |at |to |into )?(?:the )?(?:dead )?"
@@ -102,8 +104,10 @@ _RHO_RULES = [
     (r"\b(?:more|greater|larger|bigger|longer|extra|additional|increased) "
      r"(?:distance|gap|space|separation|spacing|room|range)\b", "relative", +1),
     (r"\b(?:back off|back up|back away|step back|move back|fall back|drop back|hang back|pull back|stay back|"
-     r"go back|get back|keep back|retreat|recede|zoom out|ease off|ease back|lag behind|trail behind)\b", "relative", +1),
-    (r"\bgive(?: \w+){0,2}? (?:space|room|distance)\b|\bkeep (?:your|a|some|more) (?:distance|space)\b", "relative", +1),
+     r"go back|get back|keep back|retreat|recede|zoom out|ease off|ease back|lag behind|trail behind)\b",
+     "relative", +1),
+    (r"\bgive(?: \w+){0,2}? (?:space|room|distance)\b|\bkeep (?:your|a|some|more) (?:distance|space)\b",
+     "relative", +1),
     (r"\bsmaller (?:in|on) " + _ART + r"(?:frame|image|view|screen|picture|shot)\b|"
      r"\b(?:appear|appears|look|looks|make \w+) smaller\b", "relative", +1),
     (r"\b(?:as close as (?:possible|you can)|closest|nearest|up close|close up|close by|close range|short range|"

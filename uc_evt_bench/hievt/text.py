@@ -24,7 +24,8 @@ _REPLACEMENTS = (
     (r"(?<=[a-z])-(?=[a-z])", " "),  # far-away, left-hand, close-up
 )
 _COMPILED = tuple((re.compile(p), r) for p, r in _REPLACEMENTS)
-_CLAUSE_SPLIT = re.compile(r"[,;!?:()]+|\.(?!\d)|\b(?:and|but|then|while|whilst|though|although|yet|plus|also|instead)\b")
+_CLAUSE_SPLIT = re.compile(r"[,;!?:()]+|\.(?!\d)|"
+                           r"\b(?:and|but|then|while|whilst|though|although|yet|plus|also|instead)\b")
 _NON_WORD = re.compile(r"[^a-z0-9\s'.]")
 
 

@@ -69,7 +69,8 @@ def readme(subs: list[Submission], by_protocol: dict[str, list[tables.Entry]], p
            "pure metric functions), every submission passed `python -m uc_evt_bench.leaderboard verify` (protocol "
            "seeds, recomputed aggregates, replays), and every episode can be replayed from its seed. How to submit: "
            "[docs/leaderboard.md](../docs/leaderboard.md).", "",
-           f"![an episode: first-person RGB, mask with goal box (red) and target box (yellow), map, instruction]({GIF})",
+           "![an episode: first-person RGB, mask with goal box (red) and target box (yellow), map, "
+           f"instruction]({GIF})",
            "",
            "Cells are AR/EL/SR as in the paper (mean return, mean length in steps, success rate over 500-step "
            "episodes) with the 95 % percentile-bootstrap intervals of SR and AR beneath. Ranked agents are full "

@@ -107,7 +107,8 @@ def check_metadata(meta, where: str) -> list[Problem]:
     unknown = sorted(set(meta) - set(METADATA_FIELDS))
     if unknown:
         out.append(Problem(where, f"unknown fields {unknown}; known: {sorted(METADATA_FIELDS)}"))
-    if isinstance(meta.get("authors"), list) and not (meta["authors"] and all(isinstance(a, str) for a in meta["authors"])):
+    if isinstance(meta.get("authors"), list) and not (meta["authors"]
+                                                      and all(isinstance(a, str) for a in meta["authors"])):
         out.append(Problem(f"{where}.authors", "must be a non-empty list of names"))
     files = meta.get("results") if isinstance(meta.get("results"), dict) else {}
     if isinstance(meta.get("results"), dict) and not files:

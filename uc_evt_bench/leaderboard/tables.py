@@ -93,7 +93,8 @@ def columns(protocol: str, rows: list[Entry]) -> list[str]:
 
 
 def short(key: str) -> str:
-    """Column titles: ``UCEVT-Suburb-v0`` -> ``Suburb``, ``...[speed=2.0]`` -> ``2.0 m/s``, ``...[switches=1]`` -> ``1 switch``."""
+    """Column titles: ``UCEVT-Suburb-v0`` -> ``Suburb``, ``...[speed=2.0]`` -> ``2.0 m/s``,
+    ``...[switches=1]`` -> ``1 switch``."""
     if "[" not in key:
         return key.replace("UCEVT-", "").rsplit("-v", 1)[0]
     name, _, value = key[key.index("[") + 1:-1].partition("=")
@@ -156,7 +157,8 @@ def csv_text(by_protocol: dict[str, list[Entry]]) -> str:
     writer.writerow(CSV_FIELDS)
     for protocol, rows in by_protocol.items():
         for rank, e in ranked(rows):
-            cells = [(k, e.cells[k]) for k in columns(protocol, [e])] + ([(POOLED[protocol], e.pooled)] if e.pooled else [])
+            cells = ([(k, e.cells[k]) for k in columns(protocol, [e])]
+                     + ([(POOLED[protocol], e.pooled)] if e.pooled else []))
             for key, agg in cells:
                 env_id, _, cond = key.partition("[")
                 nums = [repr(round(v, 9)) for m in ("AR", "EL", "SR") for v in (agg[m], *agg[f"{m}_ci"])]

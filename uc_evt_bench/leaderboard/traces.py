@@ -5,7 +5,8 @@ A traces file (``trace_version`` 1, written by ``python -m uc_evt_bench.video --
     {"trace_version": 1, "agent": "bbox-pid",
      "episodes": [{"protocol": "main", "env_id": ..., "condition": ..., "seed": ..., "length": ..., "return": ...,
                    "image_size": 64,
-                   "switch_steps": [101, ...], "goal_rho": [...], "goal_theta": [...], "target_box": [[cx, cy, w, h] | null, ...]}]}
+                   "switch_steps": [101, ...], "goal_rho": [...], "goal_theta": [...],
+                   "target_box": [[cx, cy, w, h] | null, ...]}]}
 
 ``goal_rho``/``goal_theta``/``target_box`` have one entry per step 0..length
 (step 0 is the reset). The distance at a step is between the centre of the
@@ -26,8 +27,8 @@ from uc_evt_bench.runner.results import record_id
 TRACE_VERSION = 1
 TRACE_KEYS = {"trace_version": (int,), "agent": (str,), "episodes": (list,)}
 EPISODE_KEYS = {"protocol": (str,), "env_id": (str,), "condition": (str,), "seed": (int,), "length": (int,),
-                "return": (int, float), "image_size": (int,), "switch_steps": (list,), "goal_rho": (list,), "goal_theta": (list,),
-                "target_box": (list,)}
+                "return": (int, float), "image_size": (int,), "switch_steps": (list,), "goal_rho": (list,),
+                "goal_theta": (list,), "target_box": (list,)}
 
 
 def centre_distance_px(target_box, goal_rho_cm: float, goal_theta_deg: float, image_size: int) -> float:
@@ -56,7 +57,8 @@ def check_traces(traces, docs: dict[str, dict], where: str) -> list[Problem]:
     if out:
         return out
     if traces["trace_version"] != TRACE_VERSION:
-        return [Problem(f"{where}: trace_version", f"is {traces['trace_version']}; this verifier reads {TRACE_VERSION}")]
+        return [Problem(f"{where}: trace_version",
+                        f"is {traces['trace_version']}; this verifier reads {TRACE_VERSION}")]
     for k, ep in enumerate(traces["episodes"]):
         at = f"{where}: episodes[{k}]"
         problems = check_keys(ep, EPISODE_KEYS, at)

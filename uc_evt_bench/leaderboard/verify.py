@@ -135,7 +135,8 @@ def check_episodes(doc: dict, protocol: str, where: str) -> list[Problem]:
     for k, r in enumerate(doc["episodes"]):
         rid, at = record_id(r), f"{where}: episodes[{k}]"
         if rid in seen:
-            out.append(Problem(at, f"duplicated episode: {rid[0]} [{rid[1]}] seed {rid[2]} is also episodes[{seen[rid]}]"))
+            out.append(Problem(at, f"duplicated episode: {rid[0]} [{rid[1]}] seed {rid[2]} "
+                                   f"is also episodes[{seen[rid]}]"))
             continue
         seen[rid] = k
         job = expected.get(rid)
@@ -258,7 +259,8 @@ def rounding_differs(versions: dict) -> str | None:
     if mode != blas_mode():
         why += f"; made with MKL_CBWR={mode or '(unset)'}, replayed with {blas_mode() or '(unset)'}"
     elif cap != mkl_instructions():
-        why += f"; made with MKL_ENABLE_INSTRUCTIONS={cap or '(unset)'}, replayed with {mkl_instructions() or '(unset)'}"
+        why += (f"; made with MKL_ENABLE_INSTRUCTIONS={cap or '(unset)'}, "
+                f"replayed with {mkl_instructions() or '(unset)'}")
     return why
 
 

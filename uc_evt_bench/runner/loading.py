@@ -1,4 +1,5 @@
-"""Finding an agent from the ``--agent`` argument: a registered name, ``module:Class``, ``file.py:Class`` or a model zip."""
+"""Finding an agent from the ``--agent`` argument: a registered name, ``module:Class``, ``file.py:Class``
+or a model zip."""
 
 from __future__ import annotations
 

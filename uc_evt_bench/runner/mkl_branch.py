@@ -79,7 +79,8 @@ def check_branch() -> None:
         return
     setting = os.environ.get("MKL_CBWR", "(unset)")
     if asked not in BRANCHES.values():
-        why = (f"MKL_CBWR={setting!r} names no branch MKL knows ({', '.join(v for v in BRANCHES.values() if v != 'OFF')}"
+        why = (f"MKL_CBWR={setting!r} names no branch MKL knows "
+               f"({', '.join(v for v in BRANCHES.values() if v != 'OFF')}"
                "; COMPATIBLE is the one that replays on every x86 CPU), so MKL fell back to its own choice")
     else:
         why = (f"MKL_CBWR is {setting!r} now, but MKL reads it only once, at torch's first computation, so it was "

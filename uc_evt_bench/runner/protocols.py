@@ -67,10 +67,12 @@ def _kw(**kwargs) -> tuple[tuple[str, object], ...]:
 
 
 PROTOCOLS = {
-    "main": Protocol("main", lambda: registry.env_ids(), lambda env: [Condition(env, DEFAULT_CONDITION, _kw(n_switches=4))],
+    "main": Protocol("main", lambda: registry.env_ids(),
+                     lambda env: [Condition(env, DEFAULT_CONDITION, _kw(n_switches=4))],
                      doc="every registered scene, 4 instruction switches (Table 1)"),
     "speed": Protocol("speed", lambda: [SPEED_SCENE],
-                      lambda env: [Condition(env, f"speed={v}", _kw(n_switches=4, target_speed_mps=v)) for v in (0.5, 1.0, 2.0)],
+                      lambda env: [Condition(env, f"speed={v}", _kw(n_switches=4, target_speed_mps=v))
+                                   for v in (0.5, 1.0, 2.0)],
                       doc="FlexibleRoom with the target at 0.5, 1.0, 2.0 m/s (Table 2)"),
     "switches": Protocol("switches", lambda: [SWITCHES_SCENE],
                          lambda env: [Condition(env, f"switches={n}", _kw(n_switches=n)) for n in (1, 2, 3, 4)],

@@ -20,7 +20,8 @@ def format_table(doc: dict, paper_tables: dict | None = None) -> str:
     AR/EL/SR the way the paper prints them, and beside it the paper's own cell where ``paper_tables``
     (``uc_evt_bench.leaderboard.paper.load()``) has a row for this agent."""
     agent = doc["agent"]
-    title = f"{agent['spec']} ({agent['name']})" + ("  [privileged: reported, not ranked]" if agent["privileged"] else "")
+    title = (f"{agent['spec']} ({agent['name']})"
+             + ("  [privileged: reported, not ranked]" if agent["privileged"] else ""))
     aggs = list(doc["aggregates"].values())
     theirs = [None if paper_tables is None else paper.cell(paper_tables, agent["spec"], agg["env_id"], agg["condition"])
               for agg in aggs]

@@ -63,7 +63,8 @@ def humanoid_shapes(client: int, variant: HumanoidVariant) -> tuple:
     leg_y = 0.05 * H * ws
     down_arm, down_leg = (0, 0, -_ARM_SEG / 2 * H), (0, 0, -_LEG_SEG / 2 * H)
     links = [  # (visual, parent link index (0 = torso), joint position in the parent's frame)
-        (box([0.05 * H, 0.045 * H, 0.085 * H], skin, (0, 0, 0.085 * H)), 0, (0, 0, (_SHOULDER_Z - _TORSO_Z + 0.02) * H)),
+        (box([0.05 * H, 0.045 * H, 0.085 * H], skin, (0, 0, 0.085 * H)), 0,
+         (0, 0, (_SHOULDER_Z - _TORSO_Z + 0.02) * H)),
         (box(arm_half, shirt, down_arm), 0, (0, arm_y, (_SHOULDER_Z - _TORSO_Z) * H)),
         (box(arm_half, skin, down_arm), UARM_L + 1, (0, 0, -_ARM_SEG * H)),
         (box(arm_half, shirt, down_arm), 0, (0, -arm_y, (_SHOULDER_Z - _TORSO_Z) * H)),

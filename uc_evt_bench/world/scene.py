@@ -51,7 +51,8 @@ class FurnitureKind:
 # either (docs/agap.md).
 USER_MODELS = {
     "walks-on": {"people_clearance_m": 0.25, "target_waits_s": None, "target_lead_m": None, "people_give_way_s": None},
-    "keeps-follower": {"people_clearance_m": 0.3, "target_waits_s": 1.0, "target_lead_m": 2.5, "people_give_way_s": 1.0},
+    "keeps-follower": {"people_clearance_m": 0.3, "target_waits_s": 1.0, "target_lead_m": 2.5,
+                       "people_give_way_s": 1.0},
 }
 
 
@@ -187,7 +188,8 @@ def build_scene(client: int, spec: SceneSpec, rng: np.random.Generator) -> Built
     lit = spec.lighting
     elev, azim = math.radians(rng.uniform(*lit["elevation_deg"])), rng.uniform(0, 2 * math.pi)
     light = dict(lightDirection=[math.cos(elev) * math.cos(azim), math.cos(elev) * math.sin(azim), math.sin(elev)],
-                 lightAmbientCoeff=float(rng.uniform(*lit["ambient"])), lightDiffuseCoeff=float(rng.uniform(*lit["diffuse"])),
+                 lightAmbientCoeff=float(rng.uniform(*lit["ambient"])),
+                 lightDiffuseCoeff=float(rng.uniform(*lit["diffuse"])),
                  lightSpecularCoeff=float(rng.uniform(*lit["specular"])) if "specular" in lit else 0.05, shadow=0)
     return BuiltScene(body_category=cat, grid=grid, light=light, pieces=pieces, traffic=traffic)
 
@@ -224,7 +226,8 @@ def _static_pieces(spec: SceneSpec, rng) -> list:
                 kind = s["kind"] if isinstance(s["kind"], str) else s["kind"][int(rng.integers(len(s["kind"])))]
                 x, y = float(s["x"]) + i * s.get("dx", 0.0), float(s["y"]) + j * s.get("dy", 0.0)
                 if "jitter_m" in s:
-                    x, y = x + rng.uniform(-s["jitter_m"], s["jitter_m"]), y + rng.uniform(-s["jitter_m"], s["jitter_m"])
+                    x, y = (x + rng.uniform(-s["jitter_m"], s["jitter_m"]),
+                            y + rng.uniform(-s["jitter_m"], s["jitter_m"]))
                 placed.append((kind, x, y, math.radians(s.get("yaw_deg", 0.0))))
     return placed
 
@@ -259,7 +262,8 @@ def _random_layout(spec: SceneSpec, grid: OccupancyGrid, rng, kinds, keep_clear)
             centre = (x + c * dx - s * dy, y + s * dx + c * dy)
             rasterise_box(grid, centre, (hx + _GAP_M / 2, hy + _GAP_M / 2), yaw, mark=mine)
             rasterise_box(grid, centre, (hx + spec.clear_m, hy + spec.clear_m), yaw, mark=clear)
-        if (mine & footprint).any() or (clear & (grid.blocked | keep_clear)).any() or np.ptp(grid.height_m[clear]) > 0.01:
+        if ((mine & footprint).any() or (clear & (grid.blocked | keep_clear)).any()
+                or np.ptp(grid.height_m[clear]) > 0.01):
             continue
         footprint |= mine
         placed.append((kind, x, y, yaw))

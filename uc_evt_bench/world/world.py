@@ -15,8 +15,8 @@ import pybullet as p
 from uc_evt_bench.geometry import CAMERA_HEIGHT_M
 from uc_evt_bench.world import categories
 from uc_evt_bench.world.camera import Camera, MaskPainter, zbuffer_to_depth
-from uc_evt_bench.world.humanoid import HumanoidVariant, humanoid_shapes, load_variants, pose_humanoid, spawn_humanoid, \
-    stride_length_m
+from uc_evt_bench.world.humanoid import (HumanoidVariant, humanoid_shapes, load_variants, pose_humanoid,
+                                         spawn_humanoid, stride_length_m)
 from uc_evt_bench.world.navigation import PathPlanner
 from uc_evt_bench.world.scene import BuiltScene, SceneSpec, build_scene
 from uc_evt_bench.world.tracker import TRACKER_RADIUS_M, Tracker
