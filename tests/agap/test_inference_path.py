@@ -246,3 +246,17 @@ def test_the_shipped_policy_takes_the_compiled_convolutions_and_the_scripted_tai
     scripted_tail = policy._packed[id(policy.actor.net)][1]
     assert isinstance(compiled_convolutions, torch.jit.ScriptModule)  # oneDNN Graph's stack
     assert scripted_tail is not None  # FC 256, the LSTM and the actor in one graph
+
+
+def test_the_python_path_acts_as_the_scripted_tail_where_there_is_none(monkeypatch):
+    rng = np.random.default_rng(4)
+    masks = (rng.random((12, 64, 64, 3)) * 255).astype(np.uint8)
+    masks[:5, 20:30, 30:36] = 255  # the target in view, then gone
+    box = (0.5, 0.55, 0.1, 0.3)
+    scripted = load_policy(DEFAULT_WEIGHTS)
+    expected = [scripted.act(m, box) for m in masks]
+    monkeypatch.setattr("uc_evt_bench.hievt.agap.policy.scripted_tail", lambda *args: None)
+    python_path = load_policy(DEFAULT_WEIGHTS)
+    np.testing.assert_array_equal([python_path.act(m, box) for m in masks], expected)
+    assert python_path._packed[id(python_path.actor.net)][1] is None  # it did take the Python path
+    assert python_path._packed[id(python_path.trunk.lstm)][1] is not None  # with the LSTM's weights packed

@@ -91,3 +91,12 @@ def test_the_fusion_switch_is_left_as_it_was(was_on):
 def test_a_float64_lstm_is_left_to_the_python_path():
     fc, lstm, actor = _modules("image")
     assert scripted_tail(fc, lstm.double(), actor, 2, torch.zeros(HIDDEN), None) is None
+
+
+def test_without_the_source_to_script_the_tail_is_left_to_the_python_path(monkeypatch):
+    def no_source(_module):  # what inspect raises in an app frozen without its .py files
+        raise OSError("could not get source code")
+
+    monkeypatch.setattr(torch.jit, "script", no_source)
+    fc, lstm, actor = _modules("image")
+    assert scripted_tail(fc, lstm, actor, 2, torch.zeros(HIDDEN), None) is None
