@@ -28,7 +28,7 @@ _HALF_VIEW_TAN = math.tan(math.radians(CAMERA_HFOV_DEG / 2))
 # the sum, x / 256 for an integer x below 2^16, is exact in float32 and never a 512th from a half, so the rounding
 # gives x >> 8 for every colour (tests/agap/test_inference_path.py)
 _GREY_ROW = np.array([[*(w / 256 for w in GREY_WEIGHTS), -0.5 + 1 / 512]], np.float32)
-# the mask plane's value of each grey level, each numpy's float32 quotient as network_input_nhwc divided it before
+# the mask plane's value at each grey level: numpy's float32 quotient by 255, as the training data's mask_plane has it
 _PLANE_OF_GREY = {"categories": np.arange(256, dtype=np.uint8) / np.float32(255.0),
                   "target": (np.arange(256) == TARGET_GREY).astype(np.float32)}
 
