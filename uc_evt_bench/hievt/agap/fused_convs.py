@@ -13,8 +13,9 @@ compiled for takes TorchScript's own fallback, the modules' kernels.
 
 from __future__ import annotations
 
+import contextlib
 import warnings
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import torch
 import torch.nn.functional as F
@@ -34,6 +35,21 @@ class _ConvReLUStack(torch.nn.Module):
         for conv in self.convs:
             x = F.relu(conv(x))
         return x
+
+
+@contextlib.contextmanager
+def onednn_fusion(enabled: bool) -> Iterator[None]:
+    """TorchScript's process-wide oneDNN Graph switch (``torch.jit.enable_onednn_fusion``) set to ``enabled`` within,
+    and put back as it was after; a torch without the switch is left alone."""
+    if not hasattr(torch.jit, "onednn_fusion_enabled"):
+        yield
+        return
+    was_on = torch.jit.onednn_fusion_enabled()
+    torch.jit.enable_onednn_fusion(enabled)
+    try:
+        yield
+    finally:
+        torch.jit.enable_onednn_fusion(was_on)
 
 
 def modules_stack(convs: Sequence[torch.nn.Conv2d], x: torch.Tensor) -> torch.Tensor:
@@ -57,10 +73,10 @@ def fused_conv_relus(convs: Sequence[torch.nn.Conv2d],
     generator = torch.Generator().manual_seed(0)
     probes = [torch.empty_strided(like.shape, like.stride()).copy_(torch.rand(like.shape, generator=generator))
               for _ in range(PROBES)]
-    was_on, modes = torch.jit.onednn_fusion_enabled(), [conv.training for conv in convs]
-    torch.jit.enable_onednn_fusion(True)  # a process-wide switch: on only while this stack is traced and fused
+    modes = [conv.training for conv in convs]
     try:
-        with torch.inference_mode(), warnings.catch_warnings():
+        # the process-wide switch on only while this stack is traced and fused
+        with onednn_fusion(True), torch.inference_mode(), warnings.catch_warnings():
             # torch.jit's deprecation and tracer warnings say nothing to an agent's user (the fusion exists only
             # there, and the probes below check what it made), and under -W error they would end the agent
             warnings.simplefilter("ignore")
@@ -71,7 +87,6 @@ def fused_conv_relus(convs: Sequence[torch.nn.Conv2d],
     except (RuntimeError, NotImplementedError, AttributeError):  # a build without TorchScript or its fusion
         return None
     finally:
-        torch.jit.enable_onednn_fusion(was_on)
         for conv, mode in zip(convs, modes):
             conv.train(mode)
     with torch.inference_mode():

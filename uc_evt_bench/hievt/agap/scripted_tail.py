@@ -21,6 +21,7 @@ import torch
 import torch.nn.functional as F
 from torch.jit.frontend import FrontendError
 
+from uc_evt_bench.hievt.agap.fused_convs import onednn_fusion
 from uc_evt_bench.hievt.agap.packed_lstm import State, lstm_step, reordered_lstm_weights
 
 PROBES = 4  # random sequences on which the graph must give tail_reference's bits
@@ -106,12 +107,9 @@ def scripted_tail(fc: torch.nn.Linear, lstm: torch.nn.LSTM, actor: torch.nn.Sequ
         return lstm_step(lstm, x, state)
 
     state_shape = (1, 1, lstm.hidden_size)
-    was_on = torch.jit.onednn_fusion_enabled() if hasattr(torch.jit, "onednn_fusion_enabled") else False
     try:
-        with torch.inference_mode(), warnings.catch_warnings():
+        with onednn_fusion(False), torch.inference_mode(), warnings.catch_warnings():
             warnings.simplefilter("ignore")  # torch.jit's deprecation warnings: see fused_convs
-            if was_on:
-                torch.jit.enable_onednn_fusion(False)
             graph = torch.jit.script(_Tail(fc, lstm_weights, actor, action_dim, lstm.hidden_size))
             zeros = torch.zeros(state_shape)
             for _ in range(WARM_UP_CALLS):
@@ -119,9 +117,6 @@ def scripted_tail(fc: torch.nn.Linear, lstm: torch.nn.LSTM, actor: torch.nn.Sequ
     except (RuntimeError, OSError, TypeError, AttributeError, NotImplementedError, FrontendError):
         # a torch without TorchScript, or an app without this module's source to script (OSError)
         return None
-    finally:
-        if was_on:
-            torch.jit.enable_onednn_fusion(True)
 
     def run(hidden: torch.Tensor, goal: torch.Tensor | None, state: State) -> tuple[torch.Tensor, State]:
         action, h, c = graph(hidden, goal, state[0], state[1])
