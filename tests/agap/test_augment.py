@@ -1,12 +1,15 @@
-"""The training-time augmentations (``augment``): the random shift of a sequence batch's mask and goal planes and
-the random occlusion of its target, with hand-worked pixels, boxes and plane values."""
+"""The training-time augmentations (``augment``): the random shift of a sequence batch's mask and goal planes, the
+random occlusion of its target and the random left-right mirror, with hand-worked pixels, boxes and plane
+values."""
+
+import dataclasses
 
 import numpy as np
 import pytest
 import torch
 
-from uc_evt_bench.hievt.agap.augment import (OBSTACLE_GREY, occlude_sequences, random_occlusion, random_shift,
-                                             shift_sequences)
+from uc_evt_bench.hievt.agap.augment import (OBSTACLE_GREY, mirror_sequences, occlude_sequences, random_mirror,
+                                             random_occlusion, random_shift, shift_sequences)
 from uc_evt_bench.hievt.agap.config import CQLConfig
 from uc_evt_bench.hievt.agap.inputs import goal_plane, last_seen
 from uc_evt_bench.hievt.agap.replay import SequenceBatch
@@ -144,3 +147,53 @@ def test_the_occlusion_settings_are_checked():
     for bad in (0, 2.5):
         with pytest.raises(ValueError, match="occlude_steps"):
             CQLConfig(occlude_steps=bad)
+
+
+def test_a_mirrored_sequence_has_its_pixels_boxes_and_turns_on_the_other_side():
+    masks = np.zeros((2, 3, 8, 8), np.uint8)
+    masks[:, :2, 2:4, 1] = 255  # the target: rows 2-3, column 1 (of 0-7), on frames 0-1; gone on frame 2
+    masks[:, 0, 7, 6] = 110  # a wall pixel
+    batch = _seen_batch(masks)
+    goal = torch.tensor([0.25, 0.5, 0.25, 0.5])  # columns 1-2, rows 2-5
+    action = torch.tensor([[0.5, 0.3], [-0.2, -1.0]])
+    batch = dataclasses.replace(batch, goal_box=goal.expand(2, 3, 4).clone(), action=action.expand(2, 2, 2).clone())
+    out = mirror_sequences(batch, torch.tensor([True, False]))
+    expected = np.zeros((8, 8), np.uint8)
+    expected[2:4, 6] = 255  # column 1 is column 6 in the mirror
+    expected[7, 1] = 110
+    assert np.array_equal(out.grey[0, 0].numpy(), expected)
+    assert out.goal_box[0, 0].tolist() == [0.75, 0.5, 0.25, 0.5]  # columns 5-6
+    assert torch.equal(goal_plane(out.goal_box[0, 0], 8), goal_plane(goal, 8).flip(-1))
+    assert torch.equal(out.action[0], torch.tensor([[0.5, -0.3], [-0.2, 1.0]]))  # forward kept, turn negated
+    # frames 0-1 saw the target at column 1 (cx 0.1875), mirrored 0.8125; frame 2 carries that box on
+    assert out.seen_box[0, :, 0].tolist() == [0.8125] * 3 and out.seen_box[0, 0, 2:].tolist() == [0.125, 0.25]
+    box, value = last_seen(out.grey[0].numpy())  # what acting would read from the mirrored masks
+    assert np.array_equal(out.seen_box[0].numpy(), box) and np.array_equal(out.seen_weight[0].numpy(), value)
+    for field in ("grey", "goal_box", "action", "seen_box", "seen_weight"):  # the other sequence stays
+        assert torch.equal(getattr(out, field)[1], getattr(batch, field)[1])
+    for field in ("iou", "reward", "terminated", "teacher", "seen_weight"):
+        assert getattr(out, field) is getattr(batch, field)
+
+
+def test_a_mirror_keeps_a_box_never_seen_at_zero():
+    batch = _seen_batch(np.zeros((1, 3, 8, 8), np.uint8))  # no target yet: the zero box, value 0
+    out = mirror_sequences(batch, torch.tensor([True]))
+    assert out.seen_box.abs().sum() == 0 and out.seen_weight.abs().sum() == 0
+
+
+def test_random_mirror_flips_about_the_share_asked_and_draws_nothing_at_zero():
+    masks = np.zeros((400, 2, 8, 8), np.uint8)
+    masks[:, :, 3, 0] = 255  # the target in the left column
+    batch = _seen_batch(masks)
+    rng = np.random.default_rng(0)
+    assert random_mirror(batch, 0.0, rng) is batch
+    assert rng.random() == np.random.default_rng(0).random()  # the stream untouched by prob 0
+    flipped = (random_mirror(batch, 0.5, rng).grey[:, 0, 3, 7] == 255).sum()
+    assert 160 <= int(flipped) <= 240  # about half of 400
+    assert bool((random_mirror(batch, 1.0, rng).grey[:, :, 3, 7] == 255).all())
+
+
+def test_the_mirror_share_is_checked():
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="mirror_prob"):
+            CQLConfig(mirror_prob=bad)

@@ -212,6 +212,20 @@ def test_a_run_with_occlusion_learns_from_occluded_batches(tmp_path, data):
     assert (cfg.occlude_prob, cfg.occlude_steps) == (0.3, 12)
 
 
+def test_a_run_with_the_mirror_learns_from_mirrored_batches(tmp_path, data):
+    def bellman(name, prob):
+        cql = dataclasses.replace(SMALL, mirror_prob=prob)
+        run = train(_cfg(tmp_path, name, updates=2, log_every=1, cql=cql), data=data, progress=False)
+        with open(run / "log.csv", newline="") as f:
+            return [float(r["bellman"]) for r in csv.DictReader(f)], load_policy(run / "policy.pt")
+
+    plain, _ = bellman("plain", 0.0)
+    mirrored, policy = bellman("mirrored", 1.0)
+    assert plain[0] != mirrored[0]  # the same seed's first batch, every sequence mirrored
+    assert policy.training["config"]["cql"]["mirror_prob"] == 1.0
+    assert parse_args(["--mirror-prob", "0.5"]).cql.mirror_prob == 0.5
+
+
 def _episodes(steps: list[int], first_action: float) -> OfflineData:
     """A hand-made dataset: one episode per entry of ``steps``; action rows count up from ``first_action``."""
     rows = sum(t + 1 for t in steps)

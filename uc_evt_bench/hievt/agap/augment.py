@@ -1,5 +1,6 @@
 """Training-time augmentation of a sequence batch: a random shift of the mask and goal planes together (and of
-the last-seen box, which is read from the masks), and a random occlusion of the target.
+the last-seen box, which is read from the masks), a random occlusion of the target, and a random left-right
+mirror of whole sequences.
 
 Not in the paper. DrQ (Kostrikov et al. 2021) regularises pixel-based RL by shifting each image a few pixels
 with edge padding. Here the mask and the goal box move by the same pixels, so what the policy must act on,
@@ -13,6 +14,13 @@ teacher, which sees through obstacles, goes on after a target the mask no longer
 most lost episodes lose a target hidden in view. Hiding the target for a while behind a box of obstacle grey
 makes such steps: the teacher's actions and the rewards stay those of the real target, the mask and the
 last-seen plane become what acting would have read.
+
+The mirror is not in the paper either. The task is symmetric left to right: a world seen in a mirror is a world
+too, the target on the other side of the view, the goal's bearing of the other sign, and the teacher's turn of
+the other sign (the env's turn command, positive right). The IoU and the rho/theta rewards are the same in the
+mirror (|theta - theta*| keeps its size), so a mirrored sequence, the masks, goal boxes and last-seen boxes
+flipped about the image's vertical centre line and every turn command negated, is a sequence the teacher could
+have made. Mirroring whole sequences keeps the LSTM's history consistent.
 """
 
 from __future__ import annotations
@@ -126,3 +134,38 @@ def random_occlusion(batch: SequenceBatch, prob: float, max_steps: int,
     t = np.arange(length)[None, :]
     hidden = chosen[:, None] & (t >= start[:, None]) & (t < (start + steps)[:, None])
     return occlude_sequences(batch, torch.from_numpy(hidden))
+
+
+TURN = 1  # the action's angular-velocity component (positive turns right), negated in the mirror
+
+
+def mirror_sequences(batch: SequenceBatch, mirrored: torch.Tensor) -> SequenceBatch:
+    """``batch`` with the sequences where ``mirrored`` (B,) is True seen in a left-right mirror: each mask's
+    columns reversed, each box's centre x at 1 - cx (a box covers the mirrored pixels: :func:`goal_plane` marks a
+    pixel by its centre's distance from cx, and the centres of columns j and S - 1 - j lie at x and 1 - x), the
+    last-seen box mirrored where there is one (its zero box stays), and the turn command negated. The rewards,
+    the IoU targets, the ends and the teacher flags stay: a mirror changes none of them."""
+    pick = mirrored.to(torch.bool)
+    frames = pick[:, None, None, None]
+    moved = {"grey": torch.where(frames, batch.grey.flip(-1), batch.grey),
+             "goal_box": torch.where(pick[:, None, None], _mirrored_boxes(batch.goal_box), batch.goal_box)}
+    sign = torch.ones(batch.action.shape[-1], dtype=batch.action.dtype)
+    sign[TURN] = -1.0
+    moved["action"] = torch.where(pick[:, None, None], batch.action * sign, batch.action)
+    if batch.seen_box is not None:
+        flip = pick[:, None] & (batch.seen_weight > 0)
+        moved["seen_box"] = torch.where(flip[..., None], _mirrored_boxes(batch.seen_box), batch.seen_box)
+    return dataclasses.replace(batch, **moved)
+
+
+def _mirrored_boxes(boxes: torch.Tensor) -> torch.Tensor:
+    """(..., 4) normalised (cx, cy, w, h) → the same boxes with cx at 1 - cx."""
+    return torch.cat([1.0 - boxes[..., :1], boxes[..., 1:]], dim=-1)
+
+
+def random_mirror(batch: SequenceBatch, prob: float, rng: np.random.Generator) -> SequenceBatch:
+    """``batch`` with each sequence, with probability ``prob``, mirrored left to right (:func:`mirror_sequences`);
+    0: the batch itself, and nothing drawn from ``rng`` (a run without the mirror draws as it did before it)."""
+    if prob == 0.0:
+        return batch
+    return mirror_sequences(batch, torch.from_numpy(rng.random(batch.grey.shape[0]) < prob))

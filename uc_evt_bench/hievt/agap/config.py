@@ -78,6 +78,9 @@ class CQLConfig:
     # last-seen plane, where there is one, as acting would make it. 0: off.
     occlude_prob: float = 0.0
     occlude_steps: int = 20
+    # Not in the paper: with this probability a sequence is seen in a left-right mirror, its masks and boxes
+    # flipped and its turn commands negated (``augment.random_mirror``). 0: off.
+    mirror_prob: float = 0.0
     init_alpha: float = 0.1  # initial entropy coefficient
     learn_alpha: bool = True  # tune alpha towards the target entropy -action_dim (SAC v2)
     # The reward learnt from (and regressed by the reward head): "iou" (equation 4, the paper's AGAP) or
@@ -93,6 +96,8 @@ class CQLConfig:
             raise ValueError(f"shift_px must be an int in [0, 16) pixels, got {self.shift_px!r}")
         if not 0.0 <= self.occlude_prob <= 1.0:
             raise ValueError(f"occlude_prob must be a probability in [0, 1], got {self.occlude_prob!r}")
+        if not 0.0 <= self.mirror_prob <= 1.0:
+            raise ValueError(f"mirror_prob must be a probability in [0, 1], got {self.mirror_prob!r}")
         if not (isinstance(self.occlude_steps, int) and self.occlude_steps >= 1):
             raise ValueError(f"occlude_steps must be an int >= 1 observations, got {self.occlude_steps!r}")
         if self.reward not in REWARDS:

@@ -31,7 +31,7 @@ from tqdm import tqdm
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.atomic_write import save_torch_atomically, write_bytes_atomically
 from uc_evt_bench.data.dataset import dataset_exists, datasets_root
-from uc_evt_bench.hievt.agap.augment import random_occlusion, random_shift
+from uc_evt_bench.hievt.agap.augment import random_mirror, random_occlusion, random_shift
 from uc_evt_bench.hievt.agap.config import AGAPConfig, CQLConfig, TrainConfig
 from uc_evt_bench.hievt.agap.cql import CQLSAC
 from uc_evt_bench.hievt.agap.evaluate import evaluate
@@ -129,8 +129,8 @@ def train(cfg: TrainConfig, data: OfflineData | None = None, progress: bool = Tr
             # Ctrl-C or SIGTERM lands between updates, never inside one: the state saved below is update u's whole
             with interrupts_deferred():
                 batch = data.sample(rng, starts, cfg.cql.batch_size, window)
-                batch = random_shift(random_occlusion(batch, cfg.cql.occlude_prob, cfg.cql.occlude_steps, rng),
-                                     cfg.cql.shift_px)
+                batch = random_occlusion(batch, cfg.cql.occlude_prob, cfg.cql.occlude_steps, rng)
+                batch = random_shift(random_mirror(batch, cfg.cql.mirror_prob, rng), cfg.cql.shift_px)
                 for k, v in algo.update(batch).items():
                     sums[k] = sums.get(k, 0.0) + v
                 done = u
