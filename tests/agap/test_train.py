@@ -197,15 +197,17 @@ def test_a_run_with_burn_in_samples_longer_windows(tmp_path, data):
         CQLConfig(burn_in=-1)
 
 
-def test_a_run_with_occlusion_learns_from_occluded_batches(tmp_path, data):
-    def bellman(name, prob):
-        cql = dataclasses.replace(SMALL, occlude_prob=prob, occlude_steps=6)
-        run = train(_cfg(tmp_path, name, updates=2, log_every=1, cql=cql), data=data, progress=False)
-        with open(run / "log.csv", newline="") as f:
-            return [float(r["bellman"]) for r in csv.DictReader(f)], load_policy(run / "policy.pt")
+def _bellman_losses(tmp_path, data, name, **augment):
+    """Two updates of the small recipe with ``augment``'s settings: each update's Bellman loss, and the policy."""
+    cql = dataclasses.replace(SMALL, **augment)
+    run = train(_cfg(tmp_path, name, updates=2, log_every=1, cql=cql), data=data, progress=False)
+    with open(run / "log.csv", newline="") as f:
+        return [float(r["bellman"]) for r in csv.DictReader(f)], load_policy(run / "policy.pt")
 
-    plain, _ = bellman("plain", 0.0)
-    occluded, policy = bellman("occluded", 1.0)
+
+def test_a_run_with_occlusion_learns_from_occluded_batches(tmp_path, data):
+    plain, _ = _bellman_losses(tmp_path, data, "plain", occlude_prob=0.0, occlude_steps=6)
+    occluded, policy = _bellman_losses(tmp_path, data, "occluded", occlude_prob=1.0, occlude_steps=6)
     assert plain[0] != occluded[0]  # the same seed's first batch, every sequence occluded
     assert policy.training["config"]["cql"]["occlude_prob"] == 1.0
     cfg = parse_args(["--occlude-prob", "0.3", "--occlude-steps", "12"]).cql
@@ -213,14 +215,8 @@ def test_a_run_with_occlusion_learns_from_occluded_batches(tmp_path, data):
 
 
 def test_a_run_with_the_mirror_learns_from_mirrored_batches(tmp_path, data):
-    def bellman(name, prob):
-        cql = dataclasses.replace(SMALL, mirror_prob=prob)
-        run = train(_cfg(tmp_path, name, updates=2, log_every=1, cql=cql), data=data, progress=False)
-        with open(run / "log.csv", newline="") as f:
-            return [float(r["bellman"]) for r in csv.DictReader(f)], load_policy(run / "policy.pt")
-
-    plain, _ = bellman("plain", 0.0)
-    mirrored, policy = bellman("mirrored", 1.0)
+    plain, _ = _bellman_losses(tmp_path, data, "plain", mirror_prob=0.0)
+    mirrored, policy = _bellman_losses(tmp_path, data, "mirrored", mirror_prob=1.0)
     assert plain[0] != mirrored[0]  # the same seed's first batch, every sequence mirrored
     assert policy.training["config"]["cql"]["mirror_prob"] == 1.0
     assert parse_args(["--mirror-prob", "0.5"]).cql.mirror_prob == 0.5
