@@ -21,8 +21,14 @@ from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS, HIEVTAgent
 class MirrorAveragedPolicy:
     """Two copies of one policy, one on the stream as seen and one on its mirror; ``act`` averages them."""
 
-    def __init__(self, weights):
-        self.direct, self.mirrored = load_control_policy(weights), load_control_policy(weights)
+    def __init__(self, direct, mirrored):
+        if direct is mirrored:  # one LSTM state and last-seen plane cannot follow both streams
+            raise ValueError("the mirrored stream needs its own copy of the policy, not the same object")
+        self.direct, self.mirrored = direct, mirrored
+
+    @classmethod
+    def load(cls, weights) -> "MirrorAveragedPolicy":
+        return cls(load_control_policy(weights), load_control_policy(weights))
 
     def reset(self) -> None:
         self.direct.reset()
@@ -42,5 +48,5 @@ class MirrorAveraged(HIEVTAgent):
 
     def __init__(self, weights=DEFAULT_WEIGHTS, **kwargs):
         super().__init__(weights=weights, **kwargs)
-        self.policy = MirrorAveragedPolicy(weights)
+        self.policy = MirrorAveragedPolicy(self.policy, load_control_policy(weights))  # hievt's own as the direct
         self.reset()

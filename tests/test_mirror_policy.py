@@ -5,6 +5,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 from uc_evt_bench.hievt.agap.policy import load_control_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
@@ -28,7 +29,7 @@ def _masks(n=12):
 
 def test_the_mirrored_world_gets_the_mirrored_action_bit_for_bit():
     masks, goal = _masks(), (0.3, 0.55, 0.1, 0.3)
-    seen, mirrored = (mirror_policy.MirrorAveragedPolicy(DEFAULT_WEIGHTS) for _ in range(2))
+    seen, mirrored = (mirror_policy.MirrorAveragedPolicy.load(DEFAULT_WEIGHTS) for _ in range(2))
     seen.reset()
     mirrored.reset()
     for mask in masks:
@@ -39,7 +40,7 @@ def test_the_mirrored_world_gets_the_mirrored_action_bit_for_bit():
 
 def test_its_action_is_the_mean_of_the_policy_on_the_view_and_on_its_mirror():
     masks, goal = _masks(4), (0.6, 0.5, 0.12, 0.35)
-    averaged = mirror_policy.MirrorAveragedPolicy(DEFAULT_WEIGHTS)
+    averaged = mirror_policy.MirrorAveragedPolicy.load(DEFAULT_WEIGHTS)
     direct, mirror = load_control_policy(DEFAULT_WEIGHTS), load_control_policy(DEFAULT_WEIGHTS)
     for p in (averaged, direct, mirror):
         p.reset()
@@ -47,3 +48,19 @@ def test_its_action_is_the_mean_of_the_policy_on_the_view_and_on_its_mirror():
         a = np.array(direct.act(mask, goal), np.float32)
         m = np.array(mirror.act(np.ascontiguousarray(mask[:, ::-1]), (1.0 - goal[0], *goal[1:])), np.float32)
         assert averaged.act(mask, goal).tolist() == [(a[0] + m[0]) / 2, (a[1] - m[1]) / 2]
+
+
+def test_one_policy_object_cannot_follow_both_streams():
+    policy = load_control_policy(DEFAULT_WEIGHTS)
+    with pytest.raises(ValueError, match="its own copy"):
+        mirror_policy.MirrorAveragedPolicy(policy, policy)
+
+
+def test_the_agent_acts_on_an_observation_with_the_averaged_policy():
+    env = gym.make("UCEVT-FlexibleRoom-v0")
+    obs, _ = env.reset(seed=5)
+    agent = mirror_policy.MirrorAveraged()
+    assert isinstance(agent.policy, mirror_policy.MirrorAveragedPolicy)
+    action = agent.act(obs)
+    env.close()
+    assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)

@@ -169,7 +169,7 @@ def test_a_mirrored_sequence_has_its_pixels_boxes_and_turns_on_the_other_side():
     assert out.seen_box[0, :, 0].tolist() == [0.8125] * 3 and out.seen_box[0, 0, 2:].tolist() == [0.125, 0.25]
     box, value = last_seen(out.grey[0].numpy())  # what acting would read from the mirrored masks
     assert np.array_equal(out.seen_box[0].numpy(), box) and np.array_equal(out.seen_weight[0].numpy(), value)
-    for field in ("grey", "goal_box", "action", "seen_box", "seen_weight"):  # the other sequence stays
+    for field in ("grey", "goal_box", "action", "seen_box"):  # the other sequence stays
         assert torch.equal(getattr(out, field)[1], getattr(batch, field)[1])
     for field in ("iou", "reward", "terminated", "teacher", "seen_weight"):
         assert getattr(out, field) is getattr(batch, field)
