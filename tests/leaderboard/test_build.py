@@ -65,3 +65,5 @@ def test_the_cli_names_a_missing_board_folder_and_a_negative_replay_count(tmp_pa
     with pytest.raises(SystemExit) as stop:
         main(["verify", str(tmp_path), "--replay", "-1"])
     assert stop.value.code == 2 and "--replay must be episodes >= 0 per results file" in capsys.readouterr().err
+    assert main(["verify", str(tmp_path)]) == 2  # an empty folder: bad input, not a rejected submission
+    assert f"error: no submission folder (one with a submission.json) in {tmp_path}" in capsys.readouterr().err

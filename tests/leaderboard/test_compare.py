@@ -95,7 +95,7 @@ def test_the_cli_compares_the_boards_table3_entries(capsys):
     docs = (REPO / "docs" / "leaderboard.md").read_text()
     shown = docs.split("switches.json.gz leaderboard/hievt-vector-goal/switches.json.gz\n", 1)[1].split("```")[0]
     assert shown == out  # docs/leaderboard.md prints what the command prints
-    assert main(["compare", str(board / "hievt" / "switches.json.gz")]) == 1
+    assert main(["compare", str(board / "hievt" / "switches.json.gz")]) == 2  # bad input, as for every command
     assert "compare needs two or more" in capsys.readouterr().err
 
 

@@ -2,11 +2,11 @@
 (docs/leaderboard.md).
 
 - ``verify PATH...``: each PATH is a submission folder or a folder of them
-  (``leaderboard/``); prints what is wrong and where; exit 1 if any is rejected.
+  (``leaderboard/``); prints what is wrong and where; exit 1 if any is rejected, 2 if PATH holds none.
 - ``build [DIR]``: writes DIR/README.md, leaderboard.csv and the plots (DIR: ``leaderboard``).
 - ``compare FILE...``: agents' results files against the first one's agent, paired episode by episode
   (episodes won and lost, the sign test, the return difference); ``LABEL=FILE`` names a file's side, so two
-  runs of one agent compare; exit 1 if they cannot be compared.
+  runs of one agent compare; exit 2 if they cannot be compared (bad input, as for every command).
 - ``record ...``: the video and trace recorder, ``python -m uc_evt_bench.video``.
 """
 
@@ -59,15 +59,14 @@ def main(argv: list[str] | None = None) -> int:
         try:
             comparisons = compare_files(args.files, args.base)
         except CompareError as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 1
+            return report_refused(e)
         print("\n\n".join(format_comparison(c) for c in comparisons))
         return 0
     if args.command == "verify":
         folders = [f for path in args.paths for f in submission_folders(path)]
         if not folders:
-            print("error: no submission folder found", file=sys.stderr)
-            return 1
+            return report_refused(Refused(f"no submission folder (one with a submission.json) in "
+                                          f"{', '.join(map(str, args.paths))}"))
         reports = [verify(f, args.replay, args.replay_seed) for f in folders]
         for r in reports:
             print(r.summary())

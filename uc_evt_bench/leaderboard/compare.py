@@ -30,6 +30,7 @@ import numpy as np
 
 from uc_evt_bench import registry
 from uc_evt_bench.leaderboard.tables import short
+from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.metrics import bootstrap_ci, condition_key, successes
 from uc_evt_bench.runner.results import read_results, record_id
 
@@ -46,8 +47,8 @@ def board_order(record: Mapping) -> tuple:
     return order, condition_key(record)  # the key starts with the env id, so unknown scenes sort by name
 
 
-class CompareError(ValueError):
-    """The files cannot be compared as given (and why)."""
+class CompareError(Refused):
+    """The files cannot be compared as given (and why): bad input, refused with the project's one status for it."""
 
 
 def episode_key(record: Mapping) -> tuple:
