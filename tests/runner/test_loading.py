@@ -63,6 +63,18 @@ def test_bad_specs_name_the_agent(spec, message):
         build(resolve(spec))
 
 
+def test_a_file_agent_that_failed_to_import_fails_the_same_way_on_every_load(tmp_path):
+    path = tmp_path / "needs_a_missing_package.py"
+    path.write_text("import a_package_not_installed_here\n\nclass Agent:\n    pass\n")
+    for _ in range(2):  # the second load must not find a half-made module left by the first
+        with pytest.raises(AgentLoadError, match="importing .* failed: ModuleNotFoundError: No module named "
+                                                 "'a_package_not_installed_here'"):
+            build(resolve(f"{path}:Agent"))
+    path.write_text("class Agent:\n    def reset(self, seed=None):\n        pass\n\n"
+                    "    def act(self, observation):\n        return None\n")
+    assert type(build(resolve(f"{path}:Agent"))).__name__ == "Agent"  # mended, it loads
+
+
 def test_act_function_hands_info_to_a_privileged_agent_only():
     from uc_evt_bench.agents.protocol import act_function
 

@@ -87,7 +87,11 @@ def _import_target(target: str, spec: str) -> Any:
                 file_spec = importlib.util.spec_from_file_location(name, where)
                 module = importlib.util.module_from_spec(file_spec)
                 sys.modules[name] = module
-                file_spec.loader.exec_module(module)
+                try:
+                    file_spec.loader.exec_module(module)
+                except BaseException:  # as import does: a file that failed is not left half-made for the next load
+                    del sys.modules[name]
+                    raise
         else:
             module = importlib.import_module(where)
     except Exception as e:
