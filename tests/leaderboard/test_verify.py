@@ -154,6 +154,47 @@ def test_a_replayed_schedule_that_differs_is_rejected_on_any_cpu_kind(board, cop
     assert "main.json: episodes[0] (UCEVT-FlexibleRoom-v0 [default] seed 1000000): replay gives schedule" in text
 
 
+def _agent_that_does_not_load(sub, tmp_path):
+    """The submission's agent made a file whose import fails, as an agent missing a dependency here (or broken)."""
+    path = tmp_path / "broken_agent.py"
+    path.write_text("import a_dependency_not_installed_here\n\nclass Agent:\n    pass\n")
+    edit(sub / "submission.json", lambda m: m.update(agent=f"{path}:Agent"))
+
+
+def test_an_agent_that_does_not_load_is_a_note_unless_replays_are_required(board, copy_of, tmp_path):
+    sub = copy_of(board / "random")
+    _agent_that_does_not_load(sub, tmp_path)
+    report = verify(sub, replays=2, replay_seed=0)
+    assert report.accepted, report.summary()
+    assert any("random/main.json: not replayed: agent" in n and "No module named 'a_dependency_not_installed_here'"
+               in n for n in report.notes), report.notes
+    text = reasons(sub, replays=2, replay_seed=0, require_replay=True)
+    assert "random/main.json: cannot be replayed, and --require-replay holds every file to a replay: agent" in text
+    assert "importing" in text and "a_dependency_not_installed_here" in text
+
+
+def test_a_real_time_run_is_a_note_unless_replays_are_required(board, copy_of):
+    sub = copy_of(board / "random")
+    edit(sub / "main.json", lambda d: d["run"].update(realtime=True))
+    assert verify(sub, replays=2, replay_seed=0).accepted
+    assert ("random/main.json: cannot be replayed, and --require-replay holds every file to a replay: measured "
+            "real-time latency does not reproduce") in reasons(sub, replays=2, replay_seed=0, require_replay=True)
+
+
+def test_cli_require_replay_rejects_what_it_cannot_replay_and_needs_episodes_to_replay(board, copy_of, tmp_path,
+                                                                                       capsys):
+    sub = copy_of(board / "random")
+    assert main(["verify", str(sub), "--replay", "1", "--replay-seed", "0", "--require-replay"]) == 0
+    _agent_that_does_not_load(sub, tmp_path)
+    assert main(["verify", str(sub), "--replay", "1", "--replay-seed", "0"]) == 0
+    assert main(["verify", str(sub), "--replay", "1", "--replay-seed", "0", "--require-replay"]) == 1
+    assert "0 accepted, 1 rejected" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["verify", str(sub), "--replay", "0", "--require-replay"])
+    assert exit_.value.code == 2
+    assert "--require-replay needs episodes to replay: give --replay N with N >= 1, not 0" in capsys.readouterr().err
+
+
 def test_a_wrong_schema_version_is_rejected(board, copy_of):
     sub = copy_of(board / "bbox-pid")
     edit(sub / "speed.json", lambda d: d.update(schema_version=2))

@@ -28,6 +28,9 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--replay", type=int, default=3, metavar="N",
                    help="episodes replayed per results file when the agent is installed (0: none; default 3)")
     v.add_argument("--replay-seed", type=int, default=None, help="draws the replayed sample (default: fresh)")
+    v.add_argument("--require-replay", action="store_true",
+                   help="reject a results file that cannot be replayed here (its agent does not load, or its run "
+                        "measured real-time latency) instead of noting it; CI verifies the leaderboard so")
     b = sub.add_parser("build", help="write README.md, leaderboard.csv and the plots")
     b.add_argument("folder", nargs="?", type=Path, default=Path("leaderboard"))
     c = sub.add_parser("compare", help="agents against a base on the same episodes: won, lost, sign test")
@@ -50,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.command == "verify" and args.replay < 0:
         p.error(f"--replay must be episodes >= 0 per results file (0: none), got {args.replay}")
+    if args.command == "verify" and args.require_replay and args.replay == 0:
+        p.error("--require-replay needs episodes to replay: give --replay N with N >= 1, not 0")
     if args.command == "build" and not args.folder.is_dir():
         return report_refused(Refused(f"{args.folder} is not a folder: build takes the leaderboard's folder of "
                                       "submissions (default: leaderboard)"))
@@ -67,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         if not folders:
             return report_refused(Refused(f"no submission folder (one with a submission.json) in "
                                           f"{', '.join(map(str, args.paths))}"))
-        reports = [verify(f, args.replay, args.replay_seed) for f in folders]
+        reports = [verify(f, args.replay, args.replay_seed, args.require_replay) for f in folders]
         for r in reports:
             print(r.summary())
         rejected = sum(not r.accepted for r in reports)
