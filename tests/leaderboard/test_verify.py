@@ -193,6 +193,8 @@ def test_cli_require_replay_rejects_what_it_cannot_replay_and_needs_episodes_to_
         main(["verify", str(sub), "--replay", "0", "--require-replay"])
     assert exit_.value.code == 2
     assert "--require-replay needs episodes to replay: give --replay N with N >= 1, not 0" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="require_replay needs episodes to replay: replays must be >= 1, got 0"):
+        verify(sub, replays=0, require_replay=True)
 
 
 def test_a_wrong_schema_version_is_rejected(board, copy_of):

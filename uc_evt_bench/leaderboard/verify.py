@@ -275,6 +275,8 @@ def rounding_differs(versions: dict) -> str | None:
 def verify(folder: Path, replays: int = 3, replay_seed: int | None = None, require_replay: bool = False) -> Report:
     """All checks on one submission folder; ``replays`` episodes per results file are replayed (0: none).
     ``require_replay``: a results file that cannot be replayed here rejects the submission (CI's setting)."""
+    if require_replay and replays <= 0:
+        raise ValueError(f"require_replay needs episodes to replay: replays must be >= 1, got {replays}")
     report = Report(Path(folder))
     sub, report.problems = load_submission(folder)
     report.submission = sub
