@@ -173,6 +173,24 @@ def test_an_agent_that_does_not_load_is_a_note_unless_replays_are_required(board
     assert "importing" in text and "a_dependency_not_installed_here" in text
 
 
+def test_an_agent_that_raises_on_replay_is_rejected_and_the_other_submissions_are_still_verified(board, copy_of,
+                                                                                                  tmp_path, capsys):
+    sub = copy_of(board / "random")
+    path = tmp_path / "crashing_agent.py"
+    path.write_text("class Agent:\n    def reset(self, seed=None):\n        self.steps = 0\n\n"
+                    "    def act(self, observation):\n        self.steps += 1\n        if self.steps == 3:\n"
+                    "            raise RuntimeError('step 3 is out of range\\nsecond line')\n"
+                    "        return [0.0, 0.0]\n")
+    edit(sub / "submission.json", lambda m: m.update(agent=f"{path}:Agent"))
+    text = reasons(sub, replays=2, replay_seed=0)
+    assert "random/main.json: episodes[" in text
+    assert "crashing_agent.py:Agent' raised RuntimeError: step 3 is out of range (the recorded run finished the " \
+           "episode)" in text and ": the replay failed: agent '" in text
+    assert text.count("the replay failed") == 1  # one failure is enough: the file's other replays are not run
+    assert main(["verify", str(sub), str(board / "state-pid"), "--replay", "1", "--replay-seed", "0"]) == 1
+    assert "1 accepted, 1 rejected" in capsys.readouterr().out
+
+
 def test_a_real_time_run_is_a_note_unless_replays_are_required(board, copy_of):
     sub = copy_of(board / "random")
     edit(sub / "main.json", lambda d: d["run"].update(realtime=True))

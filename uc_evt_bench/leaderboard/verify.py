@@ -33,7 +33,7 @@ from uc_evt_bench.agents.protocol import is_privileged
 from uc_evt_bench.leaderboard import schema
 from uc_evt_bench.leaderboard.schema import RETURN_TOLERANCE, Problem
 from uc_evt_bench.leaderboard.traces import check_traces
-from uc_evt_bench.runner.episode import Clock
+from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.executors import EpisodeWorker
 from uc_evt_bench.runner.loading import AgentLoadError, build, resolve
 from uc_evt_bench.runner.metrics import aggregate
@@ -232,8 +232,14 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator,
     try:
         for k in picked:
             old = records[k]
-            new = worker.run(jobs[record_id(old)])
             at = f"{where}: episodes[{k}] ({old['env_id']} [{old['condition']}] seed {old['seed']})"
+            try:
+                new = worker.run(jobs[record_id(old)])
+            except Exception as e:  # the agent's own error: this submission is rejected, the others still verified
+                said = (str(e).splitlines() or [""])[0]  # AgentError names the agent and what it raised
+                said = said if isinstance(e, AgentError) else f"{type(e).__name__}: {said}"
+                out.append(Problem(at, f"the replay failed: {said} (the recorded run finished the episode)"))
+                break
             if new["schedule"] != old["schedule"]:  # the env's draw from the seed: the same on every CPU
                 out.append(Problem(at, f"replay gives schedule {str(new['schedule'])[:80]}, the record says "
                                        f"{str(old['schedule'])[:80]}"))
