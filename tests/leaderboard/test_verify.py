@@ -169,7 +169,7 @@ def test_an_agent_that_does_not_load_is_a_note_unless_replays_are_required(board
     assert any("random/main.json: not replayed: agent" in n and "No module named 'a_dependency_not_installed_here'"
                in n for n in report.notes), report.notes
     text = reasons(sub, replays=2, replay_seed=0, require_replay=True)
-    assert "random/main.json: cannot be replayed, and --require-replay holds every file to a replay: agent" in text
+    assert "random/main.json: cannot be replayed, and --require-replay holds it to a replay: agent" in text
     assert "importing" in text and "a_dependency_not_installed_here" in text
 
 
@@ -191,12 +191,14 @@ def test_an_agent_that_raises_on_replay_is_rejected_and_the_other_submissions_ar
     assert "1 accepted, 1 rejected" in capsys.readouterr().out
 
 
-def test_a_real_time_run_is_a_note_unless_replays_are_required(board, copy_of):
+def test_a_real_time_run_is_accepted_unreplayed_even_when_replays_are_required(board, copy_of):
     sub = copy_of(board / "random")
     edit(sub / "main.json", lambda d: d["run"].update(realtime=True))
-    assert verify(sub, replays=2, replay_seed=0).accepted
-    assert ("random/main.json: cannot be replayed, and --require-replay holds every file to a replay: measured "
-            "real-time latency does not reproduce") in reasons(sub, replays=2, replay_seed=0, require_replay=True)
+    for required in (False, True):  # docs/leaderboard.md: --realtime results are accepted but cannot be replayed
+        report = verify(sub, replays=2, replay_seed=0, require_replay=required)
+        assert report.accepted, report.summary()
+        assert any("random/main.json: not replayed: measured real-time latency does not reproduce" in n
+                   for n in report.notes)
 
 
 def test_cli_require_replay_rejects_what_it_cannot_replay_and_needs_episodes_to_replay(board, copy_of, tmp_path,

@@ -29,8 +29,8 @@ def parser() -> argparse.ArgumentParser:
                    help="episodes replayed per results file when the agent is installed (0: none; default 3)")
     v.add_argument("--replay-seed", type=int, default=None, help="draws the replayed sample (default: fresh)")
     v.add_argument("--require-replay", action="store_true",
-                   help="reject a results file that cannot be replayed here (its agent does not load, or its run "
-                        "measured real-time latency) instead of noting it; CI verifies the leaderboard so")
+                   help="reject a results file whose agent does not load here, so cannot be replayed, instead of "
+                        "noting it (--realtime runs are never replayed); CI verifies the leaderboard so")
     b = sub.add_parser("build", help="write README.md, leaderboard.csv and the plots")
     b.add_argument("folder", nargs="?", type=Path, default=Path("leaderboard"))
     c = sub.add_parser("compare", help="agents against a base on the same episodes: won, lost, sign test")

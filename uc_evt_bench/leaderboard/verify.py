@@ -9,7 +9,7 @@
    ``"partial": true``; it is then shown but never ranked.
 3. Aggregates: recomputed from the records with ``uc_evt_bench.runner.metrics``;
    any reported figure that differs rejects the submission.
-4. Replay (when the agent can be loaded here; with ``require_replay`` it must be): a random sample of episodes is
+4. Replay (when the agent loads here; with ``require_replay`` it must): a random sample of episodes is
    played again from its seed; length, end reason and schedule must be
    identical and the return equal within ``RETURN_TOLERANCE``. That holds on
    the CPU kind the file was made on (``versions.cpu``), and on any x86 CPU for
@@ -202,23 +202,22 @@ def check_agent(sub: Submission, protocol: str, doc: dict, where: str) -> list[P
 
 def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator,
            require_replay: bool = False) -> tuple[list[Problem], list[str]]:
-    """Play ``n`` randomly chosen episodes again; the records must come out the same. A file that cannot be
-    replayed here is a note, or with ``require_replay`` a problem (so a broken agent cannot pass as uninstalled)."""
+    """Play ``n`` randomly chosen episodes again; the records must come out the same. A file whose agent does not
+    load here is a note, or with ``require_replay`` a problem (so a broken agent cannot pass as uninstalled); a
+    ``--realtime`` run is never replayed (docs/leaderboard.md: accepted, but its measured latency does not
+    reproduce)."""
     doc, where = sub.docs[protocol], str(sub.folder / sub.meta["results"][protocol])
     spec_text = sub.meta.get("agent") or doc["agent"]["spec"]
-
-    def not_replayed(why: str) -> tuple[list[Problem], list[str]]:
-        if require_replay:
-            return [Problem(where, f"cannot be replayed, and --require-replay holds every file to a replay: {why}")], []
-        return [], [f"{where}: not replayed: {why}"]
-
     if doc["run"]["realtime"]:
-        return not_replayed("measured real-time latency does not reproduce")
+        return [], [f"{where}: not replayed: measured real-time latency does not reproduce"]
     try:
         spec = resolve(spec_text)
         agent = build(spec)  # every import or construction error comes as an AgentLoadError
     except AgentLoadError as e:
-        return not_replayed(f"agent {spec_text!r} does not load here ({str(e).splitlines()[0]})")
+        why = f"agent {spec_text!r} does not load here ({str(e).splitlines()[0]})"
+        if require_replay:
+            return [Problem(where, f"cannot be replayed, and --require-replay holds it to a replay: {why}")], []
+        return [], [f"{where}: not replayed: {why}"]
     if is_privileged(agent) != doc["agent"]["privileged"]:
         return [Problem(where, f"agent {spec_text!r} has privileged={is_privileged(agent)} here, the file says "
                                f"{doc['agent']['privileged']}")], []
@@ -280,7 +279,7 @@ def rounding_differs(versions: dict) -> str | None:
 
 def verify(folder: Path, replays: int = 3, replay_seed: int | None = None, require_replay: bool = False) -> Report:
     """All checks on one submission folder; ``replays`` episodes per results file are replayed (0: none).
-    ``require_replay``: a results file that cannot be replayed here rejects the submission (CI's setting)."""
+    ``require_replay``: a results file whose agent does not load here rejects the submission (CI's setting)."""
     if require_replay and replays <= 0:
         raise ValueError(f"require_replay needs episodes to replay: replays must be >= 1, got {replays}")
     report = Report(Path(folder))
