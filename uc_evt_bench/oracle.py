@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uc_evt_bench.envs.tracking_env import ANGULAR_SCALE_DPS, DT_S, LINEAR_SCALE_MPS
+from uc_evt_bench.geometry import CAMERA_HFOV_DEG
 
 
 @dataclass(frozen=True)
@@ -58,3 +59,16 @@ class StatePIDOracle:
         right_dps = self.angle(info["theta"] - info["goal_theta"])  # target right of goal -> turn right
         return np.clip(np.array([linear_cmps / (LINEAR_SCALE_MPS * 100.0), right_dps / ANGULAR_SCALE_DPS],
                                 dtype=np.float32), -1.0, 1.0)
+
+
+class ExitBackingPID(StatePIDOracle):
+    """The state PID that, while the target's bearing is outside the camera's view (|theta| > half the 90° field),
+    backs away at full speed turning at full rate towards it: a target that crosses close by sweeps past the
+    tracker's 30°/s, and backing away slows its sweep (``hievt-search``'s exit reflex, with the truth). Not in the
+    paper; a data teacher (``collect --expert state-pid-exit``). The PID runs every step, so its state stays current."""
+
+    def act(self, observation, info) -> np.ndarray:
+        action = super().act(observation, info)
+        if abs(info["theta"]) > CAMERA_HFOV_DEG / 2:
+            return np.array([-1.0, np.sign(info["theta"])], dtype=np.float32)
+        return action

@@ -70,13 +70,32 @@ def test_an_unknown_expert_is_refused_with_the_known_ones():
     from uc_evt_bench.data.episode import TeacherConfig
     from uc_evt_bench.data.teacher import make_expert
 
-    known = r"\('state-pid', 'pid-planned', 'planned-oracle'\)"
+    known = r"\('state-pid', 'pid-planned', 'planned-oracle', 'state-pid-exit'\)"
     with pytest.raises(ValueError, match=rf"expert must be one of {known}, got 'planned'"):
         TeacherConfig(expert="planned")
     with pytest.raises(ValueError, match="expert must be one of"):
         make_expert("pid")
     with pytest.raises(ValueError, match="pass the env"):
         make_expert("pid-planned")
+
+
+def test_the_exit_backing_expert_backs_away_turning_at_full_rate_only_while_the_target_is_outside_the_view():
+    from uc_evt_bench.data.teacher import make_expert
+    from uc_evt_bench.oracle import ExitBackingPID
+
+    expert, pid = make_expert("state-pid-exit"), StatePIDOracle()
+    assert type(expert) is ExitBackingPID
+    seen = {"rho": 400.0, "theta": 44.0, "goal_rho": 350.0, "goal_theta": 0.0}  # inside the 90° view
+    # the PID's own action there: forward 5 * 50 cm / 100 cm/s, clipped to 1; turn 1.0 * 44° / 30 deg/s, clipped
+    assert np.array_equal(expert.act(None, seen), pid.act(None, seen))
+    assert np.allclose(expert.act(None, seen), [1.0, 1.0])
+    for theta, turn in ((46.0, 1.0), (-120.0, -1.0)):  # outside it: full speed back, full rate towards the target
+        assert np.array_equal(expert.act(None, {**seen, "theta": theta}), np.array([-1.0, turn], np.float32))
+    expert.reset()
+    expert.act(None, {**seen, "theta": 60.0})  # the PID ran on the hidden step too: its state is the PID's
+    pid.reset()
+    pid.act(None, {**seen, "theta": 60.0})
+    assert expert.speed.integral == pid.speed.integral and expert.angle.previous == pid.angle.previous == 60.0
 
 
 def test_the_planned_expert_gets_the_teachers_goal_not_the_envs():

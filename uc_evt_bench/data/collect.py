@@ -152,8 +152,9 @@ def main(argv: list[str] | None = None) -> None:
                    help="one goal for every step (an ensembled-RL member's data, appendix D), e.g. 200 0")
     p.add_argument("--expert", choices=EXPERTS, default=TeacherConfig.expert,
                    help="the teacher's noise-free policy: the paper's state PID; the PID with a planned chase "
-                        "round whatever hides the target; or the planned oracle at the instruction's distance, which "
-                        "goes round whatever blocks the straight way (the last two not in the paper)")
+                        "round whatever hides the target; the planned oracle at the instruction's distance, which "
+                        "goes round whatever blocks the straight way; or the PID that backs away turning at full "
+                        "rate while the target is outside the view (the last three not in the paper)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     fixed = None if a.fixed_goal is None else (a.fixed_goal[0], a.fixed_goal[1])

@@ -23,7 +23,7 @@ class TeacherConfig:
     max_hold: int = 4  # a burst holds its action for L ∈ [1, max_hold] steps
     n_switches: int = 4  # goal switches per episode after the first goal (the paper's 0-4; we take the most)
     fixed_goal: tuple[float, float] | None = None  # (rho* cm, theta* deg) for every step instead of drawn goals
-    expert: str = "state-pid"  # the noise-free policy: the paper's PID, "pid-planned", "planned-oracle" (data.teacher)
+    expert: str = "state-pid"  # the noise-free policy: the paper's PID or another of data.teacher.EXPERTS
 
     def __post_init__(self):
         if self.expert not in EXPERTS:

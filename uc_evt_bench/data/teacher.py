@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uc_evt_bench.oracle import StatePIDOracle
+from uc_evt_bench.oracle import ExitBackingPID, StatePIDOracle
 from uc_evt_bench.task.goals import RHO_RANGE_CM, THETA_RANGE_DEG, Goal
 from uc_evt_bench.task.schedule import switch_steps
 
@@ -38,16 +38,20 @@ def goal_at(schedule: list[GoalSwitch], step: int) -> Goal:
 
 
 # The paper's teacher; the PID with a planned chase round what hides the target; the planned oracle at the
-# instruction's distance, which goes round whatever blocks the straight way, seen or not.
-EXPERTS = ("state-pid", "pid-planned", "planned-oracle")
+# instruction's distance, which goes round whatever blocks the straight way, seen or not; the PID that backs away
+# from a target outside the view.
+EXPERTS = ("state-pid", "pid-planned", "planned-oracle", "state-pid-exit")
 
 
 def make_expert(name: str, env=None):
     """The teacher's noise-free policy: ``"state-pid"`` (appendix C, Table 5), ``"pid-planned"``
-    (``planned_oracle.PIDUnlessHidden``) or ``"planned-oracle"`` (``planned_oracle.PlannedAtTaskDistance``); the
-    last two are not in the paper and read ``env``'s world, so make them after a reset."""
+    (``planned_oracle.PIDUnlessHidden``), ``"planned-oracle"`` (``planned_oracle.PlannedAtTaskDistance``) or
+    ``"state-pid-exit"`` (``oracle.ExitBackingPID``), the last three not in the paper; ``"pid-planned"`` and
+    ``"planned-oracle"`` read ``env``'s world, so make them after a reset."""
     if name == "state-pid":
         return StatePIDOracle()
+    if name == "state-pid-exit":
+        return ExitBackingPID()
     if name in ("pid-planned", "planned-oracle"):
         from uc_evt_bench.planned_oracle import PIDUnlessHidden, PlannedAtTaskDistance  # imports the world's planner
 
