@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from room_masks import flexible_room_masks
 from uc_evt_bench.hievt.agap.policy import load_control_policy
 from uc_evt_bench.hievt.agent import DEFAULT_WEIGHTS
 
@@ -16,19 +17,8 @@ mirror_policy = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(mirror_policy)
 
 
-def _masks(n=12):
-    env = gym.make("UCEVT-FlexibleRoom-v0")
-    obs, _ = env.reset(seed=3)
-    masks = [obs["mask"]]
-    for _ in range(n - 1):
-        obs, *_ = env.step(np.array([0.3, 0.4], np.float32))
-        masks.append(obs["mask"])
-    env.close()
-    return masks
-
-
 def test_the_mirrored_world_gets_the_mirrored_action_bit_for_bit():
-    masks, goal = _masks(), (0.3, 0.55, 0.1, 0.3)
+    masks, goal = flexible_room_masks(12), (0.3, 0.55, 0.1, 0.3)
     seen, mirrored = (mirror_policy.MirrorAveragedPolicy.load(DEFAULT_WEIGHTS) for _ in range(2))
     seen.reset()
     mirrored.reset()
@@ -39,7 +29,7 @@ def test_the_mirrored_world_gets_the_mirrored_action_bit_for_bit():
 
 
 def test_its_action_is_the_mean_of_the_policy_on_the_view_and_on_its_mirror():
-    masks, goal = _masks(4), (0.6, 0.5, 0.12, 0.35)
+    masks, goal = flexible_room_masks(4), (0.6, 0.5, 0.12, 0.35)
     averaged = mirror_policy.MirrorAveragedPolicy.load(DEFAULT_WEIGHTS)
     direct, mirror = load_control_policy(DEFAULT_WEIGHTS), load_control_policy(DEFAULT_WEIGHTS)
     for p in (averaged, direct, mirror):
