@@ -39,7 +39,8 @@ def test_no_backing_once_hidden_for_longer_than_allowed(aligner):
 
 def test_split_by_target_takes_each_file_s_action_on_its_steps(aligner):
     observations = _observations(hidden=4)
-    seen_file, hidden_file = (HIEVTAgent(weights=w, aligner=aligner) for w in (DEFAULT_WEIGHTS, NO_ACTION_SCALE_WEIGHTS))
+    seen_file, hidden_file = (HIEVTAgent(weights=w, aligner=aligner)
+                              for w in (DEFAULT_WEIGHTS, NO_ACTION_SCALE_WEIGHTS))
     split = hidden_phase.SplitByTarget(seen_weights=DEFAULT_WEIGHTS, hidden_weights=NO_ACTION_SCALE_WEIGHTS,
                                        aligner=aligner)
     for agent in (seen_file, hidden_file, split):
