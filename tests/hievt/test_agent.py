@@ -82,11 +82,12 @@ def test_hievt_is_a_registered_agent():
     assert resolve("hievt").target == "uc_evt_bench.hievt.agent:HIEVTAgent"
 
 
-def test_hievt_is_the_scaled_run_with_the_memory_plane_at_its_chosen_update(aligner):
+def test_hievt_is_the_scaled_run_with_the_memory_plane_on_the_exit_backing_teachers_data(aligner):
     from uc_evt_bench.hievt.agap.policy import load_policy
 
     made = load_policy(DEFAULT_WEIGHTS).training
-    assert made["update"] == 6000 and made["config"]["agap"]["action_scale"] == 0.9
+    assert made["update"] == 3000 and made["config"]["agap"]["action_scale"] == 0.9
+    assert made["config"]["dataset_id"] == "ucevt/flexibleroom/noisy-pid-exit-speeds-v0" and made["config"]["seed"] == 3
     assert made["config"]["agap"]["memory_input"] == "last-seen"
     assert made["config"]["cql"]["shift_px"] == 4 and made["machines"][0]["cpu"].startswith("AMD EPYC")
     agent = HIEVTAgent(aligner=aligner)

@@ -24,8 +24,9 @@ from uc_evt_bench.hievt.goal import neutral_box
 from uc_evt_bench.hievt.search import SearchReflexes
 from uc_evt_bench.world.camera import target_box
 
-# Since session 25 hievt's policy is the --action-scale 0.9 recipe with the last-seen plane (--memory-input
-# last-seen; session 21-24's file, the same without it, is in git history; docs/agap.md, "The shipped weights").
+# Since session 50 hievt's policy is the --action-scale 0.9 recipe with the last-seen plane (--memory-input
+# last-seen) on the data of the teacher that backs away from a target out of the view (--expert state-pid-exit);
+# sessions 21-49's files, on the paper teacher's data, are in git history (docs/agap.md, "The shipped weights").
 # The search reflexes stay over the unscaled file they were tuned on: over the scaled one they lost held-out
 # unseen episodes (13 and 8 of 180 net), so the search agents keep it.
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"

@@ -22,7 +22,7 @@ TITLES = {"main": "Main protocol: ten scenes, four instruction switches (the pap
           "switches": "Switches protocol: FlexibleRoom, 1-4 instruction switches (Table 3)"}
 RANKING = {"main": "the pooled episodes of the nine unseen scenes", "speed": "the pooled episodes of all three speeds",
            "switches": "the pooled episodes of all four switch counts"}
-GIF = "../docs/img/episode.gif"
+PICTURE = "../docs/img/flexible_room.png"  # a still: the episode GIF was taken out to make room
 
 
 class BuildRefused(RuntimeError):
@@ -69,8 +69,8 @@ def readme(subs: list[Submission], by_protocol: dict[str, list[tables.Entry]], p
            "pure metric functions), every submission passed `python -m uc_evt_bench.leaderboard verify` (protocol "
            "seeds, recomputed aggregates, replays), and every episode can be replayed from its seed. How to submit: "
            "[docs/leaderboard.md](../docs/leaderboard.md).", "",
-           "![an episode: first-person RGB, mask with goal box (red) and target box (yellow), map, "
-           f"instruction]({GIF})",
+           "![FlexibleRoom: first-person RGB, mask with goal box (red) and target box (yellow), top-down "
+           f"map]({PICTURE})",
            "",
            "Cells are AR/EL/SR as in the paper (mean return, mean length in steps, success rate over 500-step "
            "episodes) with the 95 % percentile-bootstrap intervals of SR and AR beneath. Ranked agents are full "
