@@ -3,6 +3,7 @@
 import json
 import os
 
+import numpy as np
 import pytest
 
 from uc_evt_bench.jsonfile import read_json
@@ -131,3 +132,13 @@ def test_the_blas_mode_is_recorded_only_when_set(monkeypatch):
 def test_x86_cpu_kinds_are_those_that_list_an_sse_or_avx_level():
     assert is_x86_kind("Intel(R) Xeon(R) Processor, avx512f") and is_x86_kind("AMD EPYC 7B13, avx2")
     assert not is_x86_kind("Apple M2, no SIMD flags") and not is_x86_kind("arm64") and not is_x86_kind(None)
+
+
+def test_an_episode_s_timing_keeps_microseconds_of_act_time_and_milliseconds_of_wall_time():
+    from uc_evt_bench.runner.episode import timing_summary
+
+    # act times 0.1234567, 0.2, 0.3, 1.0000004 ms: mean 0.40586428..., median (0.2 + 0.3) / 2, p95 by numpy's linear
+    # rule 0.3 + 0.85 * 0.7000004 = 0.89500034, max 1.0000004; the wall time 1.23456 s.
+    got = timing_summary(np.array([0.1234567, 0.2, 0.3, 1.0000004]), 1.23456)
+    assert got == {"act_ms_mean": 0.406, "act_ms_p50": 0.25, "act_ms_p95": 0.895, "act_ms_max": 1.0,
+                   "episode_s": 1.235}

@@ -156,7 +156,13 @@ def run_episode(agent: Any, agent_name: str, env: gym.Env, job: EpisodeJob, cloc
         "target_speed_mps": float(reset_info["target_speed_mps"]),
         "decisions": decisions,
         "stale_steps": stale,
-        TIMING_KEY: {"act_ms_mean": float(ms.mean()), "act_ms_p50": float(np.percentile(ms, 50)),
-                     "act_ms_p95": float(np.percentile(ms, 95)), "act_ms_max": float(ms.max()),
-                     "episode_s": time.perf_counter() - started},
+        TIMING_KEY: timing_summary(ms, time.perf_counter() - started),
     }
+
+
+def timing_summary(act_ms: np.ndarray, episode_s: float) -> dict[str, float]:
+    """An episode's act times (ms) and wall time (s), to the microsecond and the millisecond: the digits beyond are
+    the clock's noise, and written out in full they were over half of a leaderboard entry's compressed bytes."""
+    return {"act_ms_mean": round(float(act_ms.mean()), 3), "act_ms_p50": round(float(np.percentile(act_ms, 50)), 3),
+            "act_ms_p95": round(float(np.percentile(act_ms, 95)), 3), "act_ms_max": round(float(act_ms.max()), 3),
+            "episode_s": round(float(episode_s), 3)}
