@@ -96,7 +96,7 @@ def test_hievt_is_the_scaled_run_with_the_memory_plane_on_the_exit_backing_teach
     assert agent.policy._env_command(np.array([0.95, -0.93], np.float32)).tolist() == pytest.approx([1.0, -1.0])
 
 
-def test_hievt_no_action_scale_and_the_search_agents_keep_the_unscaled_policy(aligner):
+def test_which_policy_each_hievt_agent_runs_over(aligner):
     from uc_evt_bench.hievt.agap.policy import load_policy
 
     assert resolve("hievt-no-action-scale").target == "uc_evt_bench.hievt.agent:HIEVTNoActionScaleAgent"
@@ -107,6 +107,7 @@ def test_hievt_no_action_scale_and_the_search_agents_keep_the_unscaled_policy(al
     for agent in (HIEVTNoActionScaleAgent, HIEVTExitSearchAgent, HIEVTProgressSearchAgent, HIEVTAgent):
         made = agent(aligner=aligner)
         actions[agent.__name__] = tuple(made.act({"mask": mask, "instruction": "Keep the person close."}))
-        assert made.policy.cfg.action_scale == (0.9 if agent is HIEVTAgent else 1.0), agent.__name__
-    # the target in view: the reflexes leave AGAP's action, so the three unscaled agents act alike and hievt not
-    assert len(set(actions.values())) == 2, actions
+        assert made.policy.cfg.action_scale == (0.9 if agent in (HIEVTAgent, HIEVTExitSearchAgent) else 1.0), agent
+    # the target in view: the reflexes leave AGAP's action, so the agents over one policy act alike
+    assert actions["HIEVTNoActionScaleAgent"] == actions["HIEVTProgressSearchAgent"], actions
+    assert actions["HIEVTAgent"] == actions["HIEVTExitSearchAgent"] != actions["HIEVTNoActionScaleAgent"], actions

@@ -77,13 +77,13 @@ def test_back_steps_must_be_a_whole_number_of_steps(steps):
 
 def test_hievt_search_overrides_agap_only_after_an_exit(aligner):
     pytest.importorskip("torch")
-    from uc_evt_bench.hievt.agent import HIEVTExitSearchAgent, HIEVTNoActionScaleAgent
+    from uc_evt_bench.hievt.agent import HIEVTAgent, HIEVTExitSearchAgent
     from uc_evt_bench.runner.loading import resolve
 
     assert resolve("hievt-search").target == "uc_evt_bench.hievt.agent:HIEVTExitSearchAgent"
     text = "Keep the person in the far-away center."
-    steps = [_mask(56, 62), EMPTY, EMPTY]  # its AGAP: the unscaled policy (uc_evt_bench.hievt.agent)
-    plain, searching = HIEVTNoActionScaleAgent(aligner=aligner), HIEVTExitSearchAgent(aligner=aligner)
+    steps = [_mask(56, 62), EMPTY, EMPTY]  # its AGAP: hievt's policy (uc_evt_bench.hievt.agent)
+    plain, searching = HIEVTAgent(aligner=aligner), HIEVTExitSearchAgent(aligner=aligner)
     a = [plain.act({"mask": m, "instruction": text}) for m in steps]
     b = [searching.act({"mask": m, "instruction": text}) for m in steps]
     np.testing.assert_array_equal(a[0], b[0])  # seen: the same AGAP action

@@ -103,9 +103,11 @@ class HIEVTNoActionScaleAgent(HIEVTAgent):
         super().__init__(**kwargs)
 
 
-class HIEVTExitSearchAgent(HIEVTNoActionScaleAgent):
-    """``hievt-search``: ``hievt-no-action-scale`` plus the search reflexes (``uc_evt_bench.hievt.search``), not
-    in the paper."""
+class HIEVTExitSearchAgent(HIEVTAgent):
+    """``hievt-search``: ``hievt`` plus the search reflexes (``uc_evt_bench.hievt.search``), not in the paper. Over
+    ``hievt``'s policy since session 51 (``hievt-no-action-scale``'s before; paired by seed over 1 200 episodes, 116
+    won and 80 lost, p = 0.012, 2.0 m/s 0.96 against 0.82 on the board: docs/agap.md, "The search reflexes over run
+    X4"). The other two search agents keep ``hievt-no-action-scale``'s policy."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes())
