@@ -31,6 +31,7 @@ import numpy as np
 
 import uc_evt_bench
 from uc_evt_bench.oracle import StatePIDOracle
+from uc_evt_bench.pictures import save_picture
 from uc_evt_bench.planned_oracle import PIDUnlessHidden, PlannedOracle
 from uc_evt_bench.world.terrain import elevation_levels
 
@@ -79,8 +80,6 @@ def oracle_run(env_id: str, speed: float, episodes: int, oracle: str = "pid", fi
 
 def picture(env_id: str, out: Path) -> Path:
     """The env's picture (first-person RGB, mask, top-down map) after a seeded reset and 30 oracle steps."""
-    import cv2
-
     env = gym.make(env_id, render_mode="rgb_array", target_speed_mps=1.0)
     agent = StatePIDOracle()
     obs, info = env.reset(seed=FIRST_SEED)
@@ -89,7 +88,7 @@ def picture(env_id: str, out: Path) -> Path:
         if term or trunc:
             break
     path = out / f"{gym.spec(env_id).kwargs['scene']}.png"  # the scene file's stem
-    cv2.imwrite(str(path), cv2.cvtColor(env.render(), cv2.COLOR_RGB2BGR))
+    save_picture(path, env.render())  # a palette PNG when the render has at most 256 colours (uc_evt_bench.pictures)
     env.close()
     return path
 
