@@ -7,6 +7,7 @@ from PIL import Image
 
 from board_support import REPO, edit
 from uc_evt_bench.leaderboard.__main__ import main
+from uc_evt_bench.leaderboard import plots
 from uc_evt_bench.leaderboard.build import CSV, PLOTS, README, BuildRefused, build
 from uc_evt_bench.leaderboard.verify import submission_folders
 
@@ -20,12 +21,19 @@ def test_the_build_is_deterministic_and_the_plots_are_non_empty(board, tmp_path)
         built = build(folder)
     for name in (README, CSV):
         assert (first / name).read_bytes() == (second / name).read_bytes()
+    # the same axes with nothing to draw (this board has no traces files, so its goal-switch plot is that)
+    empty = {PLOTS["sr_per_scene"]: plots.sr_per_scene, PLOTS["sr_vs_speed"]: plots.sr_vs_speed,
+             PLOTS["goal_switch"]: plots.goal_switch}
     for png in built.plots:
         data = png.read_bytes()
-        assert data.startswith(PNG_SIGNATURE) and len(data) > 5000  # a drawn figure, not an empty canvas
+        empty[png.name]([], tmp_path / png.name)
+        assert data.startswith(PNG_SIGNATURE)
+        assert (data == (tmp_path / png.name).read_bytes()) == (png.name == PLOTS["goal_switch"]), png.name
         assert data == (first / png.relative_to(second)).read_bytes()  # the same bytes from the same inputs
         with Image.open(png) as image:
             assert image.mode == "P" and len(image.getcolors(256)) > 8  # a palette, and a figure's colours on it
+            if png.name == PLOTS["sr_per_scene"]:  # flat bars: at most 32 colours, a smaller file in the history
+                assert len(image.getcolors(256)) <= 32
     readme = (first / README).read_text()
     # Privileged and partial rows are listed apart, link their folders, and show intervals.
     assert "[state-pid](state-pid/) | privileged (reads ground truth); partial: 2 episodes per condition" in readme

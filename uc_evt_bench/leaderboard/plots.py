@@ -18,12 +18,18 @@ from PIL import Image
 from uc_evt_bench.leaderboard.tables import Entry, columns, short
 from uc_evt_bench.leaderboard.traces import switch_windows
 
-DPI = 100
+# Every rebuild's plots stay in the repository's history, so their bytes are kept down: 80 dpi (the wide bar chart
+# is still wider than GitHub shows it; session 51) and a 256-colour palette, which looks the same for flat bars and
+# lines at a third of the bytes (234 KB -> 80 KB for session 17's three plots). Flat bars alone need no more than 32
+# colours; the lines' anti-aliasing and the goal-switch plot's overlapping bands change colour below 256.
+DPI = 80
 PALETTE_COLOURS = 256
+BAR_PALETTE_COLOURS = 32
 BEFORE, AFTER = 10, 40  # steps shown around each instruction switch in the goal-switch plot
 
 
-def _finish(fig: Figure, ax, path: Path, title: str, ylabel: str, drawn: bool, empty: str) -> None:
+def _finish(fig: Figure, ax, path: Path, title: str, ylabel: str, drawn: bool, empty: str,
+            colours: int = PALETTE_COLOURS) -> None:
     """Title, label, legend (or a note that there is nothing to draw), then the PNG."""
     ax.set_title(title)
     ax.set_ylabel(ylabel)
@@ -34,9 +40,7 @@ def _finish(fig: Figure, ax, path: Path, title: str, ylabel: str, drawn: bool, e
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     drawn_png = io.BytesIO()
     fig.savefig(drawn_png, format="png", dpi=DPI, metadata={"Software": None}, bbox_inches="tight")
-    # Every rebuild's plots stay in the repository's history: a 256-colour palette looks the same for flat
-    # bars and lines at a third of the bytes (234 KB → 80 KB for session 17's three plots).
-    Image.open(drawn_png).convert("RGB").quantize(colors=PALETTE_COLOURS).save(path, format="PNG", optimize=True)
+    Image.open(drawn_png).convert("RGB").quantize(colors=colours).save(path, format="PNG", optimize=True)
 
 
 def _label(e: Entry) -> str:
@@ -61,7 +65,7 @@ def sr_per_scene(rows: list[Entry], path: Path) -> None:
     ax.set_xticks(np.arange(len(keys)), [short(key) for key in keys], rotation=30, ha="right")
     ax.set_ylim(0, 1.05)
     _finish(fig, ax, path, "main protocol: SR per scene (95 % bootstrap intervals)", "success rate (SR)", bool(rows),
-            "no main-protocol submissions")
+            "no main-protocol submissions", colours=BAR_PALETTE_COLOURS)
 
 
 def sr_vs_speed(rows: list[Entry], path: Path) -> None:
