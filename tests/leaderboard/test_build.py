@@ -6,8 +6,8 @@ import pytest
 from PIL import Image
 
 from board_support import REPO, edit
-from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard import plots
+from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.build import CSV, PLOTS, README, BuildRefused, build
 from uc_evt_bench.leaderboard.verify import submission_folders
 
