@@ -107,7 +107,7 @@ def test_which_policy_each_hievt_agent_runs_over(aligner):
     for agent in (HIEVTNoActionScaleAgent, HIEVTExitSearchAgent, HIEVTProgressSearchAgent, HIEVTAgent):
         made = agent(aligner=aligner)
         actions[agent.__name__] = tuple(made.act({"mask": mask, "instruction": "Keep the person close."}))
-        assert made.policy.cfg.action_scale == (0.9 if agent in (HIEVTAgent, HIEVTExitSearchAgent) else 1.0), agent
+        assert made.policy.cfg.action_scale == (1.0 if agent is HIEVTNoActionScaleAgent else 0.9), agent
     # the target in view: the reflexes leave AGAP's action, so the agents over one policy act alike
-    assert actions["HIEVTNoActionScaleAgent"] == actions["HIEVTProgressSearchAgent"], actions
-    assert actions["HIEVTAgent"] == actions["HIEVTExitSearchAgent"] != actions["HIEVTNoActionScaleAgent"], actions
+    assert actions["HIEVTAgent"] == actions["HIEVTExitSearchAgent"] == actions["HIEVTProgressSearchAgent"], actions
+    assert actions["HIEVTAgent"] != actions["HIEVTNoActionScaleAgent"], actions

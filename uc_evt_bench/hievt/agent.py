@@ -107,17 +107,18 @@ class HIEVTExitSearchAgent(HIEVTAgent):
     """``hievt-search``: ``hievt`` plus the search reflexes (``uc_evt_bench.hievt.search``), not in the paper. Over
     ``hievt``'s policy since session 51 (``hievt-no-action-scale``'s before; paired by seed over 1 200 episodes, 116
     won and 80 lost, p = 0.012, 2.0 m/s 0.96 against 0.82 on the board: docs/agap.md, "The search reflexes over run
-    X4"). The other two search agents keep ``hievt-no-action-scale``'s policy."""
+    X4"). ``hievt-search-map`` keeps ``hievt-no-action-scale``'s policy."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes())
         super().__init__(**kwargs)
 
 
-class HIEVTProgressSearchAgent(HIEVTNoActionScaleAgent):
+class HIEVTProgressSearchAgent(HIEVTAgent):
     """``hievt-search-progress``: ``hievt-search`` whose wall slide also starts on the progress test
     (``uc_evt_bench.hievt.search.ProgressTest``; measured in docs/agap.md, session 13; on the leaderboard since
-    session 14)."""
+    session 14). Over ``hievt``'s policy since session 52 (``hievt-no-action-scale``'s before; paired by seed over
+    1 200 episodes, 120 won and 86 lost, p = 0.021: docs/agap.md, "The search reflexes over run X4")."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True))
@@ -125,10 +126,11 @@ class HIEVTProgressSearchAgent(HIEVTNoActionScaleAgent):
 
 
 class HIEVTMapSearchAgent(HIEVTNoActionScaleAgent):
-    """``hievt-search-map``: ``hievt-search-progress`` that, once the mask shows something on the straight walk to
-    the target, goes round it as the planned oracle would over a map made from the masks
-    (``uc_evt_bench.hievt.mapchase``; docs/agap.md, session 30). On held-out seeds it keeps more unseen-scene
-    episodes (209 against 186 of 360) and fewer in FlexibleRoom (12 against 19 of 20; 2.0 m/s 9 against 17)."""
+    """``hievt-search-map``: ``hievt-search-progress``'s reflexes over ``hievt-no-action-scale``'s policy that, once
+    the mask shows something on the straight walk to the target, goes round it as the planned oracle would over a
+    map made from the masks (``uc_evt_bench.hievt.mapchase``; docs/agap.md, session 30). On held-out seeds it keeps
+    more unseen-scene episodes (209 against 186 of 360) and fewer in FlexibleRoom (12 against 19 of 20; 2.0 m/s 9
+    against 17)."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True, map_chase=True))
