@@ -27,8 +27,10 @@ from uc_evt_bench.world.camera import target_box
 # Since session 50 hievt's policy is the --action-scale 0.9 recipe with the last-seen plane (--memory-input
 # last-seen) on the data of the teacher that backs away from a target out of the view (--expert state-pid-exit);
 # sessions 21-49's files, on the paper teacher's data, are in git history (docs/agap.md, "The shipped weights").
-# The search reflexes stay over the unscaled file they were tuned on: over the scaled one they lost held-out
-# unseen episodes (13 and 8 of 180 net), so the search agents keep it.
+# The search reflexes were tuned over the unscaled file and lost held-out unseen episodes over session 21's scaled
+# one (13 and 8 of 180 net); over this one they win (docs/agap.md, "The search reflexes over run X4"), so
+# hievt-search (since session 51) and hievt-search-progress (since session 52) run over it; hievt-search-map, whose
+# map chase over it was level, keeps the unscaled file.
 DEFAULT_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom.pt"
 NO_ACTION_SCALE_WEIGHTS = ASSETS / "weights" / "agap_flexibleroom_no_action_scale.pt"
 
