@@ -17,7 +17,7 @@ from uc_evt_bench.runner.episode import AgentError, Clock
 from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.executors import EXECUTORS, WorkerCrashed
 from uc_evt_bench.runner.mkl_branch import MKLBranchMismatch
-from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, parse_env_kwargs
+from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, parse_env_kwargs, parse_kwargs
 from uc_evt_bench.runner.table import format_table
 
 
@@ -26,6 +26,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--agent", required=True,
                    help="registered name (random, state-pid, bbox-pid, or any in the 'uc_evt_bench.agents' entry-point "
                         "group), module:Class, path/to/file.py:Class, or an SB3 model.zip")
+    p.add_argument("--agent-kwargs", default=None,
+                   help="keyword arguments for the agent's class or function as JSON, e.g. "
+                        "'{\"weights\": \"runs/agap/policy.pt\"}' (recorded in the results file; replays use them)")
     p.add_argument("--protocol", default="main", choices=list(PROTOCOLS),
                    help="; ".join(f"{k}: {v.doc}" for k, v in PROTOCOLS.items()))
     p.add_argument("--scenes", default="all", help="'all' or a comma list of env ids or scene names")
@@ -57,8 +60,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(args: argparse.Namespace) -> int:
     try:
-        cfg = RunConfig(agent=args.agent, protocol=args.protocol, scenes=args.scenes, episodes=args.episodes,
-                        seed=args.seed, env_kwargs=parse_env_kwargs(args.env_kwargs),
+        cfg = RunConfig(agent=args.agent, agent_kwargs=parse_kwargs(args.agent_kwargs, "--agent-kwargs"),
+                        protocol=args.protocol, scenes=args.scenes, episodes=args.episodes, seed=args.seed,
+                        env_kwargs=parse_env_kwargs(args.env_kwargs),
                         clock=Clock(args.realtime, args.latency), out=args.out, workers=args.workers,
                         executor=args.executor, overwrite=args.overwrite, progress=not args.quiet)
         doc = evaluate(cfg)

@@ -31,7 +31,8 @@ from uc_evt_bench.refusals import Refused, refuse_a_file_for_a_folder, report_re
 from uc_evt_bench.registry import MAX_EPISODE_STEPS
 from uc_evt_bench.runner.episode import Clock, check_env_arguments, make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
-from uc_evt_bench.runner.protocols import EVALUATION_SEED, PROTOCOLS, EpisodeJob, make_jobs, parse_env_kwargs
+from uc_evt_bench.runner.protocols import (EVALUATION_SEED, PROTOCOLS, EpisodeJob, make_jobs, parse_env_kwargs,
+                                           parse_kwargs)
 from uc_evt_bench.runner.results import read_results, record_id
 
 FPS = round(1 / DT_S)  # one video frame per env step: real time
@@ -158,6 +159,7 @@ def parse_steps(text: str | None) -> list[int]:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m uc_evt_bench.video", description=__doc__.splitlines()[0])
     p.add_argument("--agent", required=True, help="as for python -m uc_evt_bench.run")
+    p.add_argument("--agent-kwargs", default=None, help="as for the runner (JSON)")
     p.add_argument("--protocol", default="main", choices=list(PROTOCOLS))
     p.add_argument("--scenes", default="FlexibleRoom", help="comma list of env ids or scene names, or 'all'")
     p.add_argument("--condition", default=None, help="only this condition label (e.g. speed=2.0); default: all")
@@ -188,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         clock = Clock(latency_s=args.latency)
         if args.gif or not args.no_mp4:
             refuse_a_file_for_a_folder(args.out, "a folder for the videos", f"--out {args.out}")
-        spec = resolve(args.agent)
+        spec = resolve(args.agent, parse_kwargs(args.agent_kwargs, "--agent-kwargs"))
         agent = build(spec)
         stored = {}
         if args.results:

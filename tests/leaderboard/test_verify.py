@@ -4,11 +4,13 @@ import json
 
 import pytest
 
-from board_support import edit, metadata
+from agent_files import TURNER_FILE
+from board_support import SHORT, edit, metadata
 from fresh_python import last_line
 from uc_evt_bench.jsonfile import read_json, write_json
 from uc_evt_bench.leaderboard.__main__ import main
 from uc_evt_bench.leaderboard.verify import verify
+from uc_evt_bench.runner.evaluate import RunConfig, evaluate
 from uc_evt_bench.runner.results import cpu_kind
 
 
@@ -29,6 +31,19 @@ def test_cli_verifies_every_folder_of_a_leaderboard(board, capsys):
     assert main(["verify", str(board), "--replay", "0"]) == 0
     assert "3 accepted, 0 rejected" in capsys.readouterr().out
 
+
+def test_a_run_with_agent_kwargs_replays_with_them(tmp_path):
+    (tmp_path / "turner.py").write_text(TURNER_FILE)
+    folder, agent = tmp_path / "turner", f"{tmp_path / 'turner.py'}:Turner"
+    folder.mkdir()
+    evaluate(RunConfig(agent=agent, agent_kwargs=(("turn", 0.6),), scenes="FlexibleRoom", episodes=2, env_kwargs=SHORT,
+                       executor="serial", out=folder / "main.json", progress=False))
+    (folder / "submission.json").write_text(json.dumps(metadata("turner", False, {"main": "main.json"}, agent=agent)))
+    report = verify(folder, replays=2, replay_seed=0)
+    assert report.accepted, report.summary()
+    edit(folder / "main.json", lambda d: d["agent"].pop("kwargs"))  # replayed as Turner(): turning at 0, not 0.6
+    assert "episodes[0] (UCEVT-FlexibleRoom-v0 [default] seed 1000000): replay gives return" in reasons(
+        folder, replays=2, replay_seed=0)
 
 def test_an_edited_aggregate_is_rejected(board, copy_of):
     sub = copy_of(board / "bbox-pid")

@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from agent_files import TURNER_FILE
 from child_processes import AVAILABLE as PROC_AVAILABLE, alive, children
 from cli_support import SHORT, cli_env, load, run_cli
 from uc_evt_bench.runner.episode import Clock
@@ -188,6 +189,20 @@ def test_bad_env_kwargs_are_one_clear_error_before_any_episode(tmp_path, env_kwa
     assert proc.returncode == 2 and message in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr and not out.exists()
 
+
+
+def test_agent_kwargs_are_recorded_and_a_resume_with_other_ones_is_refused(tmp_path):
+    (tmp_path / "turner.py").write_text(TURNER_FILE)
+    out = tmp_path / "r.json"
+    common = ("--agent", "turner.py:Turner", "--scenes", "FlexibleRoom", "--episodes", "1", "--workers", "1",
+              "--env-kwargs", SHORT, "--out", str(out), "--quiet")
+    proc = run_cli(*common, "--agent-kwargs", '{"turn": 0.5}', cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert load(out)["agent"]["kwargs"] == {"turn": 0.5}
+    proc = run_cli(*common, "--agent-kwargs", '{"turn": -0.5}', cwd=tmp_path)
+    assert proc.returncode == 2 and "was made with a different 'agent'" in proc.stderr, proc.stderr
+    proc = run_cli(*common, "--agent-kwargs", "[0.5]", cwd=tmp_path)
+    assert proc.returncode == 2 and "--agent-kwargs must be a JSON object, got '[0.5]'" in proc.stderr, proc.stderr
 
 SLOW = '''
 import time

@@ -6,6 +6,7 @@ from importlib.metadata import entry_points
 import numpy as np
 import pytest
 
+from agent_files import TURNER_FILE
 from baselines.bbox_pid import BBoxPID
 from baselines.state_pid import StatePID
 from uc_evt_bench.agents.protocol import is_privileged
@@ -90,3 +91,34 @@ def test_act_function_hands_info_to_a_privileged_agent_only():
 
     assert act_function(Plain())("obs", {"rho": 300.0}) == ("plain", "obs")
     assert act_function(Reader())("obs", {"rho": 300.0}) == ("reader", "obs", {"rho": 300.0})
+
+
+def test_agent_kwargs_reach_the_constructor_and_the_results_file(tmp_path):
+    path = tmp_path / "turner.py"
+    path.write_text(TURNER_FILE)
+    spec = resolve(f"{path}:Turner", {"turn": 0.5})
+    assert spec.kwargs == (("turn", 0.5),)
+    agent = build(spec)
+    assert agent.act({"mask": np.zeros((64, 64, 3), np.uint8), "instruction": "x"}).tolist() == [0.5, 0.5]
+    assert describe(spec, agent)["kwargs"] == {"turn": 0.5}
+    plain = resolve(f"{path}:Turner")
+    assert build(plain).turn == 0.0
+    assert "kwargs" not in describe(plain, build(plain))  # a run without them writes the agent block it always did
+
+
+@pytest.mark.parametrize("attr, kwargs, message", [
+    ("Turner", {"spin": 1}, r"constructing .*turner.py:Turner with --agent-kwargs \{'spin': 1\} failed: TypeError"),
+    ("AN_INSTANCE", {"turn": 1}, "is a Turner, not a class or function, so it takes no --agent-kwargs"),
+])
+def test_agent_kwargs_that_cannot_apply_are_clear_errors(tmp_path, attr, kwargs, message):
+    path = tmp_path / "turner.py"
+    path.write_text(TURNER_FILE)
+    with pytest.raises(AgentLoadError, match=message):
+        build(resolve(f"{path}:{attr}", kwargs))
+
+
+def test_a_model_zip_takes_no_agent_kwargs(tmp_path):
+    model = tmp_path / "model.zip"
+    model.write_bytes(b"")
+    with pytest.raises(AgentLoadError, match="a model zip takes no --agent-kwargs"):
+        resolve(str(model), {"deterministic": False})

@@ -211,7 +211,7 @@ def replay(sub: Submission, protocol: str, n: int, rng: np.random.Generator,
     if doc["run"]["realtime"]:
         return [], [f"{where}: not replayed: measured real-time latency does not reproduce"]
     try:
-        spec = resolve(spec_text)
+        spec = resolve(spec_text, doc["agent"].get("kwargs", {}))  # the run's --agent-kwargs, if it had any
         agent = build(spec)  # every import or construction error comes as an AgentLoadError
     except AgentLoadError as e:
         why = f"agent {spec_text!r} does not load here ({str(e).splitlines()[0]})"

@@ -21,6 +21,7 @@ class RunConfig:
     """Everything ``python -m uc_evt_bench.run`` takes; the first six fields define the episodes."""
 
     agent: str  # registered name, module:Class, path/to/file.py:Class or model.zip
+    agent_kwargs: tuple[tuple[str, object], ...] = ()  # keyword arguments for the agent's class or function
     protocol: str = "main"  # "main", "speed" or "switches"
     scenes: str = "all"  # "all" or a comma list of env ids / scene names
     episodes: int | None = None  # per condition; None: the protocol's (50)
@@ -43,7 +44,7 @@ def evaluate(cfg: RunConfig) -> dict:
         raise Refused(f"--workers must be >= 1, got {cfg.workers!r}")
     jobs = make_jobs(cfg.protocol, cfg.scenes, cfg.episodes, cfg.seed, cfg.env_kwargs)
     check_env_arguments(jobs)
-    spec = resolve(cfg.agent)
+    spec = resolve(cfg.agent, cfg.agent_kwargs)
     agent = build(spec)  # fail here, once, with a clear message, rather than in every worker
     run = {"protocol": cfg.protocol, "scenes": scene_ids(cfg.scenes, PROTOCOLS[cfg.protocol]),
            "episodes": len(jobs) // max(1, len({j.condition for j in jobs})), "seed": cfg.seed,

@@ -38,6 +38,7 @@ class AgentSpec:
     spec: str  # as the user wrote it
     target: str  # "module:attr", "/abs/file.py:attr" or "/abs/model.zip"
     source: str  # "builtin", "entry point (dist)", "module", "file" or "sb3 zip"
+    kwargs: tuple[tuple[str, Any], ...] = ()  # sorted (name, value) pairs the class or function is called with
 
 
 def registered_names() -> dict[str, str]:
@@ -46,8 +47,17 @@ def registered_names() -> dict[str, str]:
     return {**names, **BUILTIN}
 
 
-def resolve(spec: str) -> AgentSpec:
-    """Turn ``--agent`` into an :class:`AgentSpec`, without importing the agent yet."""
+def resolve(spec: str, kwargs: dict | tuple[tuple[str, Any], ...] = ()) -> AgentSpec:
+    """Turn ``--agent`` (and ``--agent-kwargs``: the keyword arguments its class or function is called with) into
+    an :class:`AgentSpec`, without importing the agent yet."""
+    found = _resolve(spec)
+    pairs = tuple(sorted(dict(kwargs).items()))
+    if pairs and found.source == "sb3 zip":
+        raise AgentLoadError(f"agent {spec!r}: a model zip takes no --agent-kwargs (got {dict(pairs)})")
+    return AgentSpec(found.spec, found.target, found.source, pairs)
+
+
+def _resolve(spec: str) -> AgentSpec:
     if not isinstance(spec, str) or not spec.strip():
         raise AgentLoadError("--agent must be a registered name, module:Class, path/to/file.py:Class or model.zip")
     if spec.endswith(".zip"):
@@ -115,12 +125,17 @@ def build(agent_spec: AgentSpec) -> Any:
         except (ImportError, ValueError) as e:
             raise AgentLoadError(f"agent {spec!r}: {e}") from e
     obj = _import_target(agent_spec.target, spec)
+    kwargs = dict(agent_spec.kwargs)
     if callable(obj) and (inspect.isclass(obj) or inspect.isfunction(obj)):
         try:
-            obj = obj()
+            obj = obj(**kwargs)
         except Exception as e:
-            raise AgentLoadError(f"agent {spec!r}: constructing {agent_spec.target} with no arguments failed: "
+            given = f"--agent-kwargs {kwargs}" if kwargs else "no arguments"
+            raise AgentLoadError(f"agent {spec!r}: constructing {agent_spec.target} with {given} failed: "
                                  f"{type(e).__name__}: {e}") from e
+    elif kwargs:
+        raise AgentLoadError(f"agent {spec!r}: {agent_spec.target} is a {type(obj).__name__}, not a class or "
+                             f"function, so it takes no --agent-kwargs (got {kwargs})")
     if callable(getattr(obj, "act", None)) and callable(getattr(obj, "reset", None)):
         return obj
     if callable(getattr(obj, "predict", None)):
@@ -133,5 +148,8 @@ def describe(agent_spec: AgentSpec, agent: Any) -> dict:
     """The ``agent`` block of the results file."""
     privileged = is_privileged(agent)
     name = getattr(agent, "name", None) or type(agent).__name__
-    return {"spec": agent_spec.spec, "target": agent_spec.target, "source": agent_spec.source, "name": str(name),
-            "privileged": privileged, "ranked": not privileged}
+    block = {"spec": agent_spec.spec, "target": agent_spec.target, "source": agent_spec.source, "name": str(name),
+             "privileged": privileged, "ranked": not privileged}
+    if agent_spec.kwargs:  # only when given, so that every earlier results file reads as it was written
+        block["kwargs"] = dict(agent_spec.kwargs)
+    return block

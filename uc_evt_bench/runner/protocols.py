@@ -102,17 +102,22 @@ RUNNER_OWNED = {"scene": "the env id names the scene (--scenes)",
                 "render_mode": "the runner renders nothing (python -m uc_evt_bench.video records episodes)"}
 
 
-def parse_env_kwargs(text: str | None) -> tuple[tuple[str, object], ...]:
-    """``--env-kwargs '{"max_steps": 100}'`` as sorted pairs; a bad value is a clear error."""
+def parse_kwargs(text: str | None, option: str) -> tuple[tuple[str, object], ...]:
+    """A command line's JSON object of keyword arguments (``option`` names it in the error) as sorted pairs."""
     if not text:
         return ()
     try:
         value = json.loads(text)
     except json.JSONDecodeError as e:
-        raise Refused(f"--env-kwargs must be a JSON object, got {text!r}: {e}") from None
+        raise Refused(f"{option} must be a JSON object, got {text!r}: {e}") from None
     if not isinstance(value, dict):
-        raise Refused(f"--env-kwargs must be a JSON object, got {text!r}")
+        raise Refused(f"{option} must be a JSON object, got {text!r}")
     return tuple(sorted(value.items()))
+
+
+def parse_env_kwargs(text: str | None) -> tuple[tuple[str, object], ...]:
+    """``--env-kwargs '{"max_steps": 100}'`` as sorted pairs; a bad value is a clear error."""
+    return parse_kwargs(text, "--env-kwargs")
 
 
 def make_jobs(protocol: str, scenes: str | None = "all", episodes: int | None = None, seed: int = EVALUATION_SEED,
