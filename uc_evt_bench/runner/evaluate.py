@@ -18,7 +18,7 @@ from uc_evt_bench.runner.results import ResultsFile
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Everything ``python -m uc_evt_bench.run`` takes; the first six fields define the episodes."""
+    """Everything ``python -m uc_evt_bench.run`` takes; the first seven fields define the agent and the episodes."""
 
     agent: str  # registered name, module:Class, path/to/file.py:Class or model.zip
     agent_kwargs: tuple[tuple[str, object], ...] = ()  # keyword arguments for the agent's class or function

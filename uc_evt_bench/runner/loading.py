@@ -8,7 +8,7 @@ import importlib
 import importlib.util
 import inspect
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
@@ -54,7 +54,7 @@ def resolve(spec: str, kwargs: dict | tuple[tuple[str, Any], ...] = ()) -> Agent
     pairs = tuple(sorted(dict(kwargs).items()))
     if pairs and found.source == "sb3 zip":
         raise AgentLoadError(f"agent {spec!r}: a model zip takes no --agent-kwargs (got {dict(pairs)})")
-    return AgentSpec(found.spec, found.target, found.source, pairs)
+    return replace(found, kwargs=pairs)
 
 
 def _resolve(spec: str) -> AgentSpec:
