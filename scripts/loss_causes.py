@@ -31,6 +31,9 @@ would give: the oracle also drives whenever it would itself leave the PID for it
 view, or the straight walk to it blocked on the map, people on it counted); ``--hand-over blocked-in-mask`` instead
 whenever the mask shows something on the straight walk (``uc_evt_bench.hievt.corridor.BlockedWalkWatch``, the test
 an agent can make).
+
+``--agent-kwargs`` is the runner's (a JSON object for the agent's class or function, e.g. a training run's weights for
+``hievt``); ``--workers N`` replays the episodes in N processes, with the same rows as one.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from __future__ import annotations
 import argparse
 import collections
 import math
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -46,7 +51,8 @@ from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.loading import build, resolve
-from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
+from uc_evt_bench.refusals import Refused
+from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs, parse_kwargs
 from uc_evt_bench.runner.replay import EpisodeReplay
 from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
 from uc_evt_bench.world.camera import target_box
@@ -177,28 +183,60 @@ def replay(agent, job, hand_over: str | None = None) -> dict:
             "handed_over": episode.agent.handed_over / max(length, 1) if hand_over else 0.0}
 
 
-def main() -> None:
+_worker_agent = None  # each worker process builds the agent once
+
+
+def _init_worker(spec: str, kwargs: tuple) -> None:
+    global _worker_agent
+    _worker_agent = build(resolve(spec, kwargs))
+
+
+def _replay_in_worker(job, hand_over: str | None) -> dict:
+    return replay(_worker_agent, job, hand_over)
+
+
+def replay_all(agent, spec: str, kwargs: tuple, jobs: list, hand_over: str | None, workers: int = 1) -> list[dict]:
+    """``replay`` of every job, in the jobs' order: by ``agent`` itself, or in ``workers`` processes (spawned:
+    PyBullet is not fork-safe) that each build their own from ``spec`` and ``kwargs``."""
+    if workers == 1:
+        return [replay(agent, job, hand_over) for job in jobs]
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker,
+                             initargs=(spec, kwargs)) as pool:
+        return list(pool.map(_replay_in_worker, jobs, [hand_over] * len(jobs)))
+
+
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--agent", required=True, help="as for python -m uc_evt_bench.run")
+    ap.add_argument("--agent-kwargs", default=None, help="as for the runner (JSON)")
     ap.add_argument("--protocol", default="main")
     ap.add_argument("--scenes", default="all")
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
+    ap.add_argument("--workers", type=int, default=1, help="processes replaying the episodes")
     ap.add_argument("--hand-over", choices=HAND_OVERS, default=None,
                     help="the planned oracle drives whenever the mask shows no target (hidden), and for 2 s once "
                          "the tracker is pinned (hidden+pinned), or whenever the straight walk is blocked on the map "
                          "(blocked) or in the mask (blocked-in-mask)")
-    args = ap.parse_args()
-    agent = build(resolve(args.agent))
+    args = ap.parse_args(argv)
+    if args.workers < 1:
+        ap.error(f"--workers must be 1 or more, got {args.workers}")
+    try:
+        kwargs = parse_kwargs(args.agent_kwargs, "--agent-kwargs")
+        jobs = make_jobs(args.protocol, args.scenes, args.episodes, args.seed)
+        agent = build(resolve(args.agent, kwargs))  # a bad spec or kwargs are refused here, not in a worker
+    except Refused as e:
+        raise SystemExit(f"error: {e}") from None
     by_scene = collections.defaultdict(list)
-    for job in make_jobs(args.protocol, args.scenes, args.episodes, args.seed):
-        by_scene[job.condition.key].append(replay(agent, job, args.hand_over))
+    for job, episode in zip(jobs, replay_all(agent, args.agent, kwargs, jobs, args.hand_over, args.workers)):
+        by_scene[job.condition.key].append(episode)
     over = {None: "", "hidden": ", the planned oracle driving whenever the mask shows no target",
             "hidden+pinned": ", the planned oracle driving whenever the mask shows no target or the tracker is pinned",
             "blocked": ", the planned oracle driving whenever the mask shows no target or it would chase",
             "blocked-in-mask": ", the planned oracle driving whenever the mask shows no target or something on the "
                                "straight walk"}[args.hand_over]
-    print(f"{args.agent}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}{over}")
+    given = f" {args.agent_kwargs}" if kwargs else ""
+    print(f"{args.agent}{given}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}{over}")
     counted = ("hidden_still", "beyond_still", "faces_hidden", "turned_past")
     print(f"| cell | SR | {' | '.join(CAUSES)} | hidden, held still | beyond, held still | hidden, facing it, "
           "no straight way | ended > 90° off | collision | median rho - rho* when seen [cm] | handed over |")

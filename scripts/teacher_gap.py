@@ -10,6 +10,8 @@ state; the PID's answer is only recorded, the agent's action is the one taken. T
   has only its memory of where the target left.
 
     python scripts/teacher_gap.py --agent hievt --protocol speed --conditions speed=2.0 --episodes 20 --seed 7000000
+
+``--agent-kwargs`` is the runner's: a JSON object for the agent's class or function.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.oracle import StatePIDOracle
+from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.loading import build, resolve
-from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs
+from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs, parse_kwargs
 from uc_evt_bench.runner.replay import EpisodeReplay
 from uc_evt_bench.task.reward import VIEW_HALF_ANGLE_DEG
 
@@ -60,29 +63,35 @@ def bin_rows(rows: np.ndarray, edges, columns) -> list[str]:
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--agent", required=True, help="as for python -m uc_evt_bench.run")
+    ap.add_argument("--agent-kwargs", default=None, help="as for the runner (JSON)")
     ap.add_argument("--protocol", default="speed")
     ap.add_argument("--scenes", default="all")
     ap.add_argument("--conditions", default=None, help="comma list of condition labels to keep, e.g. speed=2.0")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     keep = None if args.conditions is None else set(args.conditions.split(","))
-    jobs = [j for j in make_jobs(args.protocol, args.scenes, args.episodes, args.seed)
-            if keep is None or j.condition.label in keep]
-    if not jobs:
-        raise SystemExit(f"no episodes: --conditions {args.conditions!r} names none of the {args.protocol} "
-                         "protocol's conditions")
-    agent = build(resolve(args.agent))
+    try:
+        jobs = [j for j in make_jobs(args.protocol, args.scenes, args.episodes, args.seed)
+                if keep is None or j.condition.label in keep]
+        if not jobs:
+            raise Refused(f"no episodes: --conditions {args.conditions!r} names none of the {args.protocol} "
+                          "protocol's conditions")
+        kwargs = parse_kwargs(args.agent_kwargs, "--agent-kwargs")
+        agent = build(resolve(args.agent, kwargs))
+    except Refused as e:
+        raise SystemExit(f"error: {e}") from None
     seen, gone = [], []
     for job in jobs:
         s, g = replay(agent, job)
         seen += s
         gone += g
     seen, gone = np.array(seen).reshape(-1, 5), np.array(gone).reshape(-1, 3)
-    print(f"{args.agent} against the state PID, {args.protocol} {args.conditions or 'all conditions'}, "
+    given = f" {args.agent_kwargs}" if kwargs else ""
+    print(f"{args.agent}{given} against the state PID, {args.protocol} {args.conditions or 'all conditions'}, "
           f"{len(jobs)} episodes from seed {args.seed}")
     print("\n| theta - theta* [deg], target visible | steps | agent turn | PID turn | agent forward | PID forward |")
     print("|---|---|---|---|---|---|")

@@ -2,17 +2,21 @@
 
 import importlib.util
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from agent_files import TURNER_FILE
 from uc_evt_bench.runner.episode import make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import make_jobs
 from uc_evt_bench.world import categories
 
-_spec = importlib.util.spec_from_file_location("loss_causes", Path(__file__).parents[1] / "scripts" / "loss_causes.py")
+SCRIPT = Path(__file__).parents[1] / "scripts" / "loss_causes.py"
+_spec = importlib.util.spec_from_file_location("loss_causes", SCRIPT)
 loss_causes = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(loss_causes)
 
@@ -177,3 +181,26 @@ def test_with_blocked_in_the_mask_the_oracle_drives_from_the_second_view_with_st
     assert over.handed_over == 2  # the views before the second walled one are the agent's
     assert all(np.array_equal(a, [0.0, 0.0]) for a in actions[:2])
     env.close()
+
+
+def test_agent_kwargs_reach_the_agent_and_two_workers_give_the_rows_of_one(tmp_path, capsys):
+    (tmp_path / "turner.py").write_text(TURNER_FILE)
+    agent = f"{tmp_path / 'turner.py'}:Turner"
+    args = ["--agent", agent, "--scenes", "FlexibleRoom", "--episodes", "2", "--seed", "1000000",
+            "--agent-kwargs", '{"turn": 1.0}']
+    loss_causes.main(args)
+    one = capsys.readouterr().out
+    lines = one.splitlines()
+    assert lines[0] == f'{agent} {{"turn": 1.0}}, main, 2 episodes per cell from seed 1000000'
+    # a tracker circling at full turn loses the target out of its side, never hidden in front of it
+    cells = lines[3].split(" | ")
+    assert cells[0] == "| UCEVT-FlexibleRoom-v0" and cells[1:5] == ["0.00", "0", "2", "0"]
+    two = subprocess.run([sys.executable, str(SCRIPT), *args, "--workers", "2"], capture_output=True, text=True)
+    assert two.returncode == 0, two.stderr
+    assert two.stdout == one
+
+
+def test_agent_kwargs_the_agent_rejects_are_a_clear_error(tmp_path):
+    (tmp_path / "turner.py").write_text(TURNER_FILE)
+    with pytest.raises(SystemExit, match=r"error: agent .*turner.py:Turner.*--agent-kwargs \{'spin': 1\} failed"):
+        loss_causes.main(["--agent", f"{tmp_path / 'turner.py'}:Turner", "--agent-kwargs", '{"spin": 1}'])

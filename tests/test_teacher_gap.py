@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agent_files import TURNER_FILE
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import make_jobs
 
@@ -32,3 +33,15 @@ def test_bins_count_and_average_the_rows_whose_first_column_falls_inside():
         "| 30 to 90 | 1 | +1.00 | +1.00 |",  # 30 falls in [30, 90)
     ]
     assert teacher_gap.bin_rows(np.zeros((0, 3)), (1, 5), (1, 2)) == []
+
+
+def test_agent_kwargs_reach_the_agent_whose_commands_the_tables_average(tmp_path, capsys):
+    (tmp_path / "turner.py").write_text(TURNER_FILE)
+    teacher_gap.main(["--agent", f"{tmp_path / 'turner.py'}:Turner", "--agent-kwargs", '{"turn": 0.3}',
+                      "--protocol", "main", "--scenes", "FlexibleRoom", "--episodes", "1", "--seed", "1000000"])
+    out = capsys.readouterr().out
+    assert out.startswith(f'{tmp_path / "turner.py"}:Turner {{"turn": 0.3}} against the state PID')
+    bearing_table = out.split("\n\n")[1].splitlines()[2:]  # past its header and rule
+    rows = [line.split(" | ") for line in bearing_table]
+    # the Turner commands forward 0.5 and turn 0.3 on every step, so every bin's means are those
+    assert rows and all(r[2] == "+0.30" and r[4] == "+0.50" for r in rows)

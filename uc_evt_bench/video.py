@@ -222,6 +222,8 @@ def main(argv: list[str] | None = None) -> int:
                  f"  DIFFERS from the results file: {old['length']}, {old['return']:.2f}"), file=sys.stderr)
     if args.trace:
         doc = {"trace_version": TRACE_VERSION, "agent": spec.spec, "episodes": traces}
+        if spec.kwargs:  # only when given, as in the results file's agent block
+            doc["agent_kwargs"] = dict(spec.kwargs)
         write_json(args.trace, doc, separators=(",", ":"))  # gzip-compressed when the name ends in .gz
     return 1 if failed else 0
 

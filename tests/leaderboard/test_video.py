@@ -70,3 +70,17 @@ def test_a_file_as_out_exits_2_before_any_video(tmp_path, capsys):
     assert capsys.readouterr().err == (f"error: --out {tmp_path / 'notes.txt'} is a file; expected a folder for the "
                                        "videos (made if missing)\n")
     assert (tmp_path / "notes.txt").read_text() == "a file, not the videos' folder\n"
+
+
+def test_the_trace_names_the_agent_kwargs_only_when_given(tmp_path, capsys):
+    from agent_files import TURNER_FILE
+    from uc_evt_bench.jsonfile import read_json
+
+    (tmp_path / "turner.py").write_text(TURNER_FILE)
+    common = ["--agent", f"{tmp_path / 'turner.py'}:Turner", "--episodes", "0", "--env-kwargs", '{"max_steps": 5}',
+              "--no-mp4"]
+    assert main([*common, "--agent-kwargs", '{"turn": 0.25}', "--trace", str(tmp_path / "k.json")]) == 0
+    assert main([*common, "--trace", str(tmp_path / "plain.json")]) == 0
+    with_kwargs, plain = read_json(tmp_path / "k.json"), read_json(tmp_path / "plain.json")
+    assert with_kwargs["agent_kwargs"] == {"turn": 0.25} and "agent_kwargs" not in plain
+    assert with_kwargs["agent"] == plain["agent"]

@@ -8,6 +8,7 @@ A traces file (``trace_version`` 1, written by ``python -m uc_evt_bench.video --
                    "switch_steps": [101, ...], "goal_rho": [...], "goal_theta": [...],
                    "target_box": [[cx, cy, w, h] | null, ...]}]}
 
+``agent_kwargs`` (an object) follows ``agent`` when the run was given ``--agent-kwargs``.
 ``goal_rho``/``goal_theta``/``target_box`` have one entry per step 0..length
 (step 0 is the reset). The distance at a step is between the centre of the
 target's mask box and that of the goal box ``clip_bbox(polar_to_bbox(rho*, theta*))``,
