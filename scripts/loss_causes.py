@@ -14,9 +14,11 @@ Of the losses hidden in view it counts those where the tracker ended the final u
 the losses beyond 7.5 m (a tracker held by an obstacle while the target walks out of range). How the
 losses ended: hidden in view with the target still within 45° of the heading and no walkable straight line
 to it (the tracker faces it and does not go round), and any loss that ended with the target more than 90°
-off the heading (a search that turned past it). It also reports the held distance: the median of
-rho - rho* [cm] over the steps where the target is visible. A positive value is a tracker that hangs back
-from the instruction's distance.
+off the heading (a search that turned past it). Of the losses hidden in view it names what hid the target: the
+category (obstacle, wall, vehicle, another person) with the most pixels of the mask, at the start of that stretch,
+inside the box where a standing person at the target's distance and bearing would show. It also reports the held
+distance: the median of rho - rho* [cm] over the steps where the target is visible. A positive value is a tracker
+that hangs back from the instruction's distance.
 
     python scripts/loss_causes.py --agent hievt --scenes Suburb,DesertRuins --episodes 10 --seed 7000000
 
@@ -48,6 +50,7 @@ import numpy as np
 
 import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.agents.protocol import act_function, attach_function
+from uc_evt_bench.geometry import clip_bbox, polar_to_bbox
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.loading import build, resolve
@@ -55,9 +58,11 @@ from uc_evt_bench.refusals import Refused
 from uc_evt_bench.runner.protocols import EVALUATION_SEED, make_jobs, parse_kwargs
 from uc_evt_bench.runner.replay import EpisodeReplay
 from uc_evt_bench.task.reward import RHO_MAX_CM, VIEW_HALF_ANGLE_DEG
+from uc_evt_bench.world import categories
 from uc_evt_bench.world.camera import target_box
 
 CAUSES = ("beyond 7.5 m", "out of the side", "hidden in view")
+HIDERS = ("obstacle", "wall", "vehicle", "person")  # what can stand between the camera and the target
 HAND_OVERS = ("hidden", "hidden+pinned", "blocked", "blocked-in-mask")
 BLOCKED_BY = {"blocked": "map", "blocked-in-mask": "mask"}  # who says the straight walk is blocked
 STILL_M = 0.2  # a tracker that got no farther than this over the final unseen stretch held still
@@ -70,6 +75,18 @@ def loss_cause(rho_cm: float, theta_deg: float) -> str:
     if rho_cm > RHO_MAX_CM:
         return "beyond 7.5 m"
     return "hidden in view"
+
+
+def hidden_behind(mask: np.ndarray, rho_cm: float, theta_deg: float) -> str | None:
+    """What hides a target at (rho, theta) in ``mask``: the one of ``HIDERS`` with the most pixels inside the box
+    where a standing person there would show (the first in ``HIDERS`` on a tie); None if none of them is there."""
+    size = mask.shape[0]
+    cx, cy, w, h = clip_bbox(polar_to_bbox(rho_cm, theta_deg))
+    x0, x1 = int(math.floor((cx - w / 2) * size)), int(math.ceil((cx + w / 2) * size))
+    y0, y1 = int(math.floor((cy - h / 2) * size)), int(math.ceil((cy + h / 2) * size))
+    patch = mask[y0:y1, x0:x1]
+    counts = [int(np.all(patch == categories.PALETTE[categories.BY_NAME[name]], axis=-1).sum()) for name in HIDERS]
+    return HIDERS[int(np.argmax(counts))] if max(counts) > 0 else None
 
 
 def final_unseen_start(visible: list[bool]) -> int:
@@ -157,28 +174,31 @@ def replay(agent, job, hand_over: str | None = None) -> dict:
             raise ValueError(f"hand_over must be one of {HAND_OVERS} or None, got {hand_over!r}")
         episode.agent = HandOver(agent, episode.env, pinned=hand_over == "hidden+pinned",
                                  blocked=BLOCKED_BY.get(hand_over))
-    rows, positions = [], []
-    for _obs, info, _action in episode:
+    rows, positions, masks = [], [], []
+    for obs, info, _action in episode:
         tracker = episode.env.unwrapped.world.tracker  # made by the reset
         rows.append((info["rho"], info["theta"], bool(info["target_visible"]), info["goal_rho"]))
         positions.append((tracker.x, tracker.y))
+        masks.append(obs["mask"])
     max_steps = int(episode.env.unwrapped.max_steps)
     world = episode.env.unwrapped.world
     cell = world.scene.grid.cell
     straight_way = world.planner.line_is_walkable(cell(tracker.x, tracker.y), cell(world.target.walker.x,
                                                                                    world.target.walker.y))
     episode.close()
-    cause, still = None, False
+    cause, still, hider = None, False, None
     if info["end_reason"] == "lost":
         start = final_unseen_start([r[2] for r in rows])
         cause = loss_cause(rows[start][0], rows[start][1])
         still = held_still(positions, start)
+        if cause == "hidden in view":
+            hider = hidden_behind(masks[start], rows[start][0], rows[start][1])
     length = len(rows) - 1
     end_theta = rows[-1][1]
     return {"end": info["end_reason"], "length": length, "success": length >= max_steps, "cause": cause,
             "hidden_still": still and cause == "hidden in view", "beyond_still": still and cause == "beyond 7.5 m",
             "faces_hidden": faces_hidden_target(cause, end_theta, straight_way),
-            "turned_past": cause is not None and abs(end_theta) > 90.0,
+            "turned_past": cause is not None and abs(end_theta) > 90.0, "hidden_behind": hider,
             "offsets": [r[0] - r[3] for r in rows if r[2]],
             "handed_over": episode.agent.handed_over / max(length, 1) if hand_over else 0.0}
 
@@ -239,14 +259,16 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{args.agent}{given}, {args.protocol}, {args.episodes} episodes per cell from seed {args.seed}{over}")
     counted = ("hidden_still", "beyond_still", "faces_hidden", "turned_past")
     print(f"| cell | SR | {' | '.join(CAUSES)} | hidden, held still | beyond, held still | hidden, facing it, "
-          "no straight way | ended > 90° off | collision | median rho - rho* when seen [cm] | handed over |")
-    print("|---|---|" + "---|" * (len(CAUSES) + len(counted) + 3))
+          "no straight way | ended > 90° off | " + "".join(f"hidden behind: {h} | " for h in HIDERS)
+          + "collision | median rho - rho* when seen [cm] | handed over |")
+    print("|---|---|" + "---|" * (len(CAUSES) + len(counted) + len(HIDERS) + 3))
     for key, eps in by_scene.items():
         causes = collections.Counter(e["cause"] for e in eps if e["cause"])
         sr = np.mean([e["success"] for e in eps])  # the runner's SR: the episode reached its horizon
         offsets = np.concatenate([e["offsets"] for e in eps if e["offsets"]] or [[np.nan]])
         print(f"| {key} | {sr:.2f} | " + " | ".join(str(causes[c]) for c in CAUSES)
               + "".join(f" | {sum(e[k] for e in eps)}" for k in counted)
+              + "".join(f" | {sum(e['hidden_behind'] == h for e in eps)}" for h in HIDERS)
               + f" | {sum(e['end'] == 'collision' for e in eps)} | {np.median(offsets):+.0f}"
               + f" | {np.mean([e['handed_over'] for e in eps]):.2f} |", flush=True)
 

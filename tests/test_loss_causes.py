@@ -204,3 +204,25 @@ def test_agent_kwargs_the_agent_rejects_are_a_clear_error(tmp_path):
     (tmp_path / "turner.py").write_text(TURNER_FILE)
     with pytest.raises(SystemExit, match=r"error: agent .*turner.py:Turner.*--agent-kwargs \{'spin': 1\} failed"):
         loss_causes.main(["--agent", f"{tmp_path / 'turner.py'}:Turner", "--agent-kwargs", '{"spin": 1}'])
+
+
+def _paint(mask, name, rows, cols):
+    mask[rows, cols] = categories.PALETTE[categories.BY_NAME[name]]
+
+
+def test_what_hid_the_target_is_the_hider_with_most_pixels_in_the_box_a_person_there_would_fill():
+    # A person 300 cm straight ahead fills, in a 64-pixel mask, columns 29-34 (x 29.17-34.83: width 0.5 * 0.53 m /
+    # 3 m) and rows 24-42 (y 24.0-42.67: from 0.5 - 0.5 * 0.75 / 3 to 0.5 + 0.5 * 1.0 / 3 of the height).
+    mask = np.zeros((64, 64, 3), np.uint8)
+    assert loss_causes.hidden_behind(mask, 300.0, 0.0) is None  # floor and sky hide nothing
+    _paint(mask, "wall", slice(None), slice(0, 31))  # in the box: columns 29-30 ...
+    _paint(mask, "obstacle", slice(40, None), slice(None))  # ... over rows 24-39, 2 x 16 = 32; obstacle 3 x 6 = 18
+    assert loss_causes.hidden_behind(mask, 300.0, 0.0) == "wall"
+    _paint(mask, "vehicle", slice(None), slice(35, None))  # column 35 lies past the box's right edge
+    assert loss_causes.hidden_behind(mask, 300.0, 0.0) == "wall"
+    _paint(mask, "vehicle", slice(None), slice(33, None))  # columns 33-34, rows 24-42: 2 x 19 = 38 > 32
+    assert loss_causes.hidden_behind(mask, 300.0, 0.0) == "vehicle"
+    tie = np.zeros((64, 64, 3), np.uint8)
+    _paint(tie, "person", slice(24, 43), slice(29, 30))
+    _paint(tie, "obstacle", slice(24, 43), slice(34, 35))  # 19 pixels each: the first of HIDERS is named
+    assert loss_causes.hidden_behind(tie, 300.0, 0.0) == "obstacle"
