@@ -35,7 +35,10 @@ whenever the mask shows something on the straight walk (``uc_evt_bench.hievt.cor
 an agent can make).
 
 ``--agent-kwargs`` is the runner's (a JSON object for the agent's class or function, e.g. a training run's weights for
-``hievt``); ``--workers N`` replays the episodes in N processes, with the same rows as one.
+``hievt``); ``--workers N`` replays the episodes in N processes, with the same rows as one. ``--out F.json`` also
+writes every episode's row (its end, the loss's cause and what hid the target), so the episodes of one kind can be
+watched: ``python -m uc_evt_bench.video --agent A --protocol P --scenes ENV_ID --condition CONDITION --episodes
+INDEX --seed SEED`` with the row's ``env_id``, ``condition`` and ``index`` and the file's ``seed``.
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ import collections
 import math
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 
@@ -52,6 +56,7 @@ import uc_evt_bench  # noqa: F401  (registers the envs)
 from uc_evt_bench.agents.protocol import act_function, attach_function
 from uc_evt_bench.geometry import clip_bbox, polar_to_bbox
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch
+from uc_evt_bench.jsonfile import write_json
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.refusals import Refused
@@ -66,6 +71,8 @@ HIDERS = ("obstacle", "wall", "vehicle", "person")  # what can stand between the
 HAND_OVERS = ("hidden", "hidden+pinned", "blocked", "blocked-in-mask")
 BLOCKED_BY = {"blocked": "map", "blocked-in-mask": "mask"}  # who says the straight walk is blocked
 STILL_M = 0.2  # a tracker that got no farther than this over the final unseen stretch held still
+ROW_KEYS = ("end", "length", "success", "cause", "hidden_behind", "hidden_still", "beyond_still", "faces_hidden",
+            "turned_past", "handed_over")  # what --out keeps of each replay (not the per-step offsets)
 
 
 def loss_cause(rho_cm: float, theta_deg: float) -> str:
@@ -234,6 +241,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=EVALUATION_SEED)
     ap.add_argument("--workers", type=int, default=1, help="processes replaying the episodes")
+    ap.add_argument("--out", default=None, help="also write every episode's row to this JSON file (.gz: compressed)")
     ap.add_argument("--hand-over", choices=HAND_OVERS, default=None,
                     help="the planned oracle drives whenever the mask shows no target (hidden), and for 2 s once "
                          "the tracker is pinned (hidden+pinned), or whenever the straight walk is blocked on the map "
@@ -245,11 +253,19 @@ def main(argv: list[str] | None = None) -> None:
         kwargs = parse_kwargs(args.agent_kwargs, "--agent-kwargs")
         jobs = make_jobs(args.protocol, args.scenes, args.episodes, args.seed)
         agent = build(resolve(args.agent, kwargs))  # a bad spec or kwargs are refused here, not in a worker
+        if args.out and Path(args.out).is_dir():
+            raise Refused(f"--out {args.out} is a folder; expected a JSON file's path, e.g. "
+                          f"{Path(args.out) / 'rows.json'}")
     except Refused as e:
         raise SystemExit(f"error: {e}") from None
-    by_scene = collections.defaultdict(list)
+    by_scene, rows = collections.defaultdict(list), []
     for job, episode in zip(jobs, replay_all(agent, args.agent, kwargs, jobs, args.hand_over, args.workers)):
         by_scene[job.condition.key].append(episode)
+        rows.append({"env_id": job.condition.env_id, "condition": job.condition.label, "index": job.index,
+                     "episode_seed": job.seed, **{k: episode[k] for k in ROW_KEYS}})
+    if args.out:
+        write_json(args.out, {"agent": args.agent, "agent_kwargs": dict(kwargs), "protocol": args.protocol,
+                              "seed": args.seed, "hand_over": args.hand_over, "episodes": rows}, indent=1)
     over = {None: "", "hidden": ", the planned oracle driving whenever the mask shows no target",
             "hidden+pinned": ", the planned oracle driving whenever the mask shows no target or the tracker is pinned",
             "blocked": ", the planned oracle driving whenever the mask shows no target or it would chase",

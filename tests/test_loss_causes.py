@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from agent_files import TURNER_FILE
+from uc_evt_bench.jsonfile import read_json
 from uc_evt_bench.runner.episode import make_env, run_episode
 from uc_evt_bench.runner.loading import build, resolve
 from uc_evt_bench.runner.protocols import make_jobs
@@ -195,9 +196,16 @@ def test_agent_kwargs_reach_the_agent_and_two_workers_give_the_rows_of_one(tmp_p
     # a tracker circling at full turn loses the target out of its side, never hidden in front of it
     cells = lines[3].split(" | ")
     assert cells[0] == "| UCEVT-FlexibleRoom-v0" and cells[1:5] == ["0.00", "0", "2", "0"]
-    two = subprocess.run([sys.executable, str(SCRIPT), *args, "--workers", "2"], capture_output=True, text=True)
+    two = subprocess.run([sys.executable, str(SCRIPT), *args, "--workers", "2", "--out", str(tmp_path / "rows.json")],
+                         capture_output=True, text=True)
     assert two.returncode == 0, two.stderr
     assert two.stdout == one
+    doc = read_json(tmp_path / "rows.json")  # the table's episodes, one row each, in the protocol's order
+    assert (doc["agent"], doc["agent_kwargs"], doc["protocol"], doc["seed"]) == (agent, {"turn": 1.0}, "main", 1000000)
+    rows = [(r["env_id"], r["condition"], r["index"], r["episode_seed"], r["end"], r["cause"], r["hidden_behind"])
+            for r in doc["episodes"]]
+    assert rows == [("UCEVT-FlexibleRoom-v0", "default", k, 1000000 + k, "lost", "out of the side", None)
+                    for k in (0, 1)]
 
 
 def test_agent_kwargs_the_agent_rejects_are_a_clear_error(tmp_path):
@@ -226,3 +234,8 @@ def test_what_hid_the_target_is_the_hider_with_most_pixels_in_the_box_a_person_t
     _paint(tie, "person", slice(24, 43), slice(29, 30))
     _paint(tie, "obstacle", slice(24, 43), slice(34, 35))  # 19 pixels each: the first of HIDERS is named
     assert loss_causes.hidden_behind(tie, 300.0, 0.0) == "obstacle"
+
+
+def test_a_folder_for_out_is_refused_before_any_episode(tmp_path):
+    with pytest.raises(SystemExit, match=f"error: --out {tmp_path} is a folder; expected a JSON file's path"):
+        loss_causes.main(["--agent", "random", "--out", str(tmp_path)])
