@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from uc_evt_bench.geometry import bbox_iou, bbox_to_polar, clip_bbox, polar_to_bbox
+from uc_evt_bench.geometry import bbox_iou, bbox_to_polar, bbox_top_to_polar, clip_bbox, polar_to_bbox
 from uc_evt_bench.world.humanoid import pose_humanoid
 from uc_evt_bench.world.scene import SCENES_DIR, SceneSpec
 from uc_evt_bench.world.world import World
@@ -28,6 +28,21 @@ def test_left_is_smaller_cx_and_closer_is_bigger_and_lower():
 @pytest.mark.parametrize("rho, theta", [(200, 0), (350, -20), (350, 20), (450, 0), (600, 25), (120, -40)])
 def test_round_trip(rho, theta):
     assert bbox_to_polar(polar_to_bbox(rho, theta)) == pytest.approx((rho, theta))
+
+
+@pytest.mark.parametrize("rho, theta", [(200, 0), (350, -20), (600, 25)])
+def test_the_top_edge_gives_the_distance_of_a_box_cut_short_from_below(rho, theta):
+    cx, cy, w, h = polar_to_bbox(rho, theta)
+    assert bbox_top_to_polar((cx, cy, w, h)) == pytest.approx((rho, theta))
+    cut = (cx, cy - h / 4, w, h / 2)  # the lower half hidden: the same top edge
+    assert bbox_top_to_polar(cut) == pytest.approx((rho, theta))
+    assert bbox_to_polar(cut)[0] == pytest.approx(2 * rho)  # by its height it would read twice as far
+
+
+def test_the_top_edge_reads_a_hand_worked_distance_and_nothing_at_the_horizon():
+    # head at 0.375 of the image, 0.125 above the horizon: 0.5 x 0.75 m (1.75 - 1.0, above the camera) / 0.125 = 3 m
+    assert bbox_top_to_polar((0.5, 0.45, 0.05, 0.15)) == pytest.approx((300.0, 0.0))
+    assert bbox_top_to_polar((0.5, 0.6, 0.05, 0.2)) is None  # its top on the horizon: no standing head is there
 
 
 def test_iou_and_clip_hand_worked():

@@ -63,6 +63,19 @@ def bbox_to_polar(bbox: Box) -> tuple[float, float]:
     return (depth_m / math.cos(theta) * 100.0, math.degrees(theta))
 
 
+def bbox_top_to_polar(bbox: Box) -> tuple[float, float] | None:
+    """(rho_cm, theta_deg) of a standing person whose head is at ``bbox``'s top edge, for a box cut short from
+    below (feet hidden behind something low): its height would put the person too far. None where the top edge
+    is not above the horizon, where no standing person's head can be."""
+    cx, cy, _w, h = _check_box(bbox)
+    top = cy - h / 2
+    if not top < 0.5 - 1e-3:
+        return None
+    depth_m = FOCAL * (PERSON_HEIGHT_M - CAMERA_HEIGHT_M) / (0.5 - top)
+    theta = math.atan((cx - 0.5) / FOCAL)
+    return (depth_m / math.cos(theta) * 100.0, math.degrees(theta))
+
+
 def clip_bbox(bbox: Box) -> Box:
     """The part of ``bbox`` inside the image, as (cx, cy, w, h)."""
     cx, cy, w, h = _check_box(bbox)

@@ -4,7 +4,7 @@ and carries a hidden target on; and the agent over it runs a real episode."""
 import numpy as np
 import pytest
 
-from uc_evt_bench.hievt.mapchase import MapChase
+from uc_evt_bench.hievt.mapchase import MapChase, feet_hidden, polar_from_box
 from uc_evt_bench.world import categories
 from uc_evt_bench.world.camera import target_box
 
@@ -77,3 +77,35 @@ def test_what_the_chase_keeps_in_the_map_s_frame_moves_with_the_map_when_it_rece
     assert [xy for _, xy in chase.seen] == [pytest.approx((10.5, 15.0)), pytest.approx((11.5, 15.0))]
     assert oracle.path == [pytest.approx((11.5, 15.0))]  # 5.0 - 8.5 falls off the map's west edge: dropped
     assert list(oracle.trail) == [pytest.approx((7.5, 15.0))] and oracle.last_xy == pytest.approx((7.5, 15.0))
+
+
+def _person_3_m_ahead() -> np.ndarray:
+    """A target 3 m straight ahead as the camera draws one: rows 24-42 (head at 0.375, feet at 0.667 of the
+    height), columns 29-34 (centred)."""
+    mask = np.zeros((64, 64, 3), np.uint8)
+    mask[24:43, 29:35] = 255
+    return mask
+
+
+def test_feet_are_hidden_by_structure_just_below_the_box_or_by_the_image_s_bottom():
+    whole = _person_3_m_ahead()
+    assert not feet_hidden(whole, target_box(whole))
+    beside = whole.copy()
+    beside[43, 0:26] = categories.PALETTE[categories.OBSTACLE]  # below the box's row, but not under its columns
+    assert not feet_hidden(beside, target_box(beside))
+    behind = whole.copy()
+    behind[35:, 20:45] = categories.PALETTE[categories.OBSTACLE]  # a shelf over the legs: rows 24-34 still show
+    assert feet_hidden(behind, target_box(behind))
+    close = np.zeros((64, 64, 3), np.uint8)
+    close[40:, 28:36] = 255
+    assert feet_hidden(close, target_box(close))
+
+
+def test_a_target_behind_a_shelf_is_read_from_its_head_not_from_its_shortened_box():
+    whole = _person_3_m_ahead()
+    rho, theta = polar_from_box(whole, target_box(whole))  # by its height: 0.5 x 1.75 m x 64 / 19 px = 2.95 m
+    assert (rho, theta) == pytest.approx((0.5 * 1.75 * 64 / 19 * 100, 0.0))
+    behind = whole.copy()
+    behind[35:, 20:45] = categories.PALETTE[categories.OBSTACLE]  # 11 rows left: by height 5.09 m
+    rho, theta = polar_from_box(behind, target_box(behind))
+    assert rho == pytest.approx(300.0) and theta == pytest.approx(0.0)  # 0.5 x 0.75 m / (0.5 - 24 / 64)

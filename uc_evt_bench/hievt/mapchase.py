@@ -6,8 +6,9 @@ held-out unseen episodes (docs/agap.md, session 30). ``MapChase`` runs the same 
 instead of the real one:
 
 - obstacles and the tracker's pose from ``uc_evt_bench.hievt.maskmap.MaskMap``;
-- the target where its last uncut box puts it (distance from the box's height, which may grow by at most 0.35 m
-  over the last box recorded, however many steps ago: a box cut by an occluder reads far; a target seen again
+- the target where its last uncut box puts it (distance from the box's height, or from its top edge where its
+  feet are hidden: structure just below the box, or the image's bottom; since session 53, docs/agap.md; the
+  distance may grow by at most 0.35 m over the last box recorded, however many steps ago: a target seen again
   after a gap is pinned that near until the bound catches up), carried on at its velocity over the last 2 s seen
   (at most 2 m/s) for 3 s once hidden;
 - no other people, no cars but those of the current view (in the map).
@@ -25,12 +26,32 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from uc_evt_bench.geometry import bbox_to_polar
+from uc_evt_bench.geometry import bbox_to_polar, bbox_top_to_polar
+from uc_evt_bench.hievt.blocked import IS_STRUCTURE
 from uc_evt_bench.hievt.corridor import BlockedWalkWatch
 from uc_evt_bench.hievt.maskmap import MaskMap
 from uc_evt_bench.planned_oracle import PlannedOracle
 from uc_evt_bench.world.navigation import PathPlanner
 from uc_evt_bench.world.tracker import TRACKER_RADIUS_M
+
+
+def feet_hidden(mask: np.ndarray, box) -> bool:
+    """Whether the target in ``box`` (normalised (cx, cy, w, h)) stands with its feet out of sight: structure in the
+    mask's row just below the box, within its columns, or the box reaching the image's bottom."""
+    size = mask.shape[0]
+    cx, cy, w, h = box
+    below = int(round((cy + h / 2) * size))  # the box's bottom edge is one past its last row (world.camera.box_of)
+    if below >= size:
+        return True
+    x0, x1 = int(round((cx - w / 2) * size)), int(round((cx + w / 2) * size))
+    return bool(IS_STRUCTURE[mask[below, x0:x1, 1]].any())
+
+
+def polar_from_box(mask: np.ndarray, box) -> tuple[float, float] | None:
+    """The target's (rho cm, theta deg) from its box: from the box's height, or, with its feet hidden, from its top
+    edge (a box cut short from below reads far: behind a shelf the estimate receded 35 cm a step while the target
+    came nearer, and the chase drove past it; session 53)."""
+    return bbox_top_to_polar(box) if feet_hidden(mask, box) else bbox_to_polar(box)
 
 
 class BeliefPlannedOracle(PlannedOracle):
@@ -78,7 +99,7 @@ class MapChase:
         self.map.observe(mask)
         self.step += 1
         # the box's distance and bearing, where it is whole (a cut box's centre and height say little)
-        self.box_polar = None if box is None or self._cut(box) else bbox_to_polar(box)
+        self.box_polar = None if box is None or self._cut(box) else polar_from_box(mask, box)
         if box is not None:
             self._record()
             self.hidden_steps = 0
