@@ -132,7 +132,8 @@ class HIEVTMapSearchAgent(HIEVTNoActionScaleAgent):
     the mask shows something on the straight walk to the target, goes round it as the planned oracle would over a
     map made from the masks (``uc_evt_bench.hievt.mapchase``; docs/agap.md, session 30). On held-out seeds it keeps
     more unseen-scene episodes (209 against 186 of 360) and fewer in FlexibleRoom (12 against 19 of 20; 2.0 m/s 9
-    against 17)."""
+    against 17). Since session 53 it reads a target whose feet are hidden from its box's top edge: 34 won, 10 lost
+    of 260 held-out episodes paired with the chase before (unseen 100 against 86 of 180)."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True, map_chase=True))
