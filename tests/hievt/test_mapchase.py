@@ -109,3 +109,27 @@ def test_a_target_behind_a_shelf_is_read_from_its_head_not_from_its_shortened_bo
     behind[35:, 20:45] = categories.PALETTE[categories.OBSTACLE]  # 11 rows left: by height 5.09 m
     rho, theta = polar_from_box(behind, target_box(behind))
     assert rho == pytest.approx(300.0) and theta == pytest.approx(0.0)  # 0.5 x 0.75 m / (0.5 - 24 / 64)
+
+
+def test_the_chase_waits_while_the_exit_search_turns_after_a_target_gone_out_of_a_side():
+    # The low wall of the test above, the target behind it 2.95 m ahead, then walking left to the image's side (its
+    # box's left edge at 4 / 64 = 0.0625, inside the 15 % band) and out: the chase, driving round the wall, would
+    # go on (0.6 forward, full left); the exit search backs at full speed turning left, and it acts (session 54).
+    from uc_evt_bench.geometry import polar_to_bbox
+    from uc_evt_bench.hievt.search import SearchReflexes
+
+    def wall_view(x0: int | None) -> np.ndarray:
+        mask = np.zeros((64, 64, 3), np.uint8)
+        if x0 is not None:
+            mask[25:44, x0:x0 + 4] = 255
+        mask[50:57, 20:45] = categories.PALETTE[categories.WALL]
+        return mask
+
+    reflexes, goal, policy = SearchReflexes(progress_test=True, map_chase=True), polar_to_bbox(300.0, 0.0), np.zeros(2)
+    reflexes.reset()
+    for x0 in (30, 30, 12, 4):
+        seen = reflexes.act(wall_view(x0), policy, goal)
+    assert reflexes.exit_search.exited and reflexes.exit_search.side == -1.0
+    hidden = reflexes.act(wall_view(None), policy, goal)
+    assert reflexes.map_chase.oracle.chasing  # the chase went on planning its way round
+    assert hidden.tolist() == [-1.0, -1.0] and seen is not None

@@ -133,7 +133,9 @@ class HIEVTMapSearchAgent(HIEVTNoActionScaleAgent):
     map made from the masks (``uc_evt_bench.hievt.mapchase``; docs/agap.md, session 30). On held-out seeds it keeps
     more unseen-scene episodes (209 against 186 of 360) and fewer in FlexibleRoom (12 against 19 of 20; 2.0 m/s 9
     against 17). Since session 53 it reads a target whose feet are hidden from its box's top edge: 34 won, 10 lost
-    of 260 held-out episodes paired with the chase before (unseen 100 against 86 of 180)."""
+    of 260 held-out episodes paired with the chase before (unseen 100 against 86 of 180). Since session 54 the chase
+    waits while the exit search turns after a target gone out of a side: 16 won, 5 lost of 260 held-out episodes
+    (2.0 m/s 12 against 7 of 20)."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("reflexes", SearchReflexes(progress_test=True, map_chase=True))

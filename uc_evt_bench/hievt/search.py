@@ -371,7 +371,9 @@ class SearchReflexes:
         if self.wall_slide is not None:
             slide = self.wall_slide.action_for(mask, box, self._target_side(box))
             reflex = slide if slide is not None else reflex
-        reflex = chase if chase is not None else reflex  # going round the block comes first
+        # Going round the block comes first, but not after a target that left through a side: the chase's estimate
+        # of it is its last whole box, and it drove on while the target went round the tracker (session 54).
+        reflex = chase if chase is not None and turn_to_exit is None else reflex
         action = action if reflex is None else reflex
         self.hidden_seek.moved(mask, action)
         if self.wall_slide is not None:
