@@ -33,12 +33,11 @@ held-out only with dev unseen >= 55 of 90; it kept 51, as the shipped chase, and
 (``--seed 7800000``), as the shipped chase (docs/agap.md, "The map read at the target's ground").
 ``SmallDetour``'s: held-out only with both dev sets' FlexibleRoom >= 66 of 80 and unseen >= 89 of 180; it kept 68
 and 84 (docs/agap.md, "A small way round left to the policy"). ``TallBlock``'s (session 36): held-out only with both
-dev sets' FlexibleRoom >= 72 of 80 and unseen >= 89 of 180; it kept 68 and 86 (docs/agap.md, "Going round only what
-is taller than the camera"). ``SlowFade``'s and ``NoFade``'s (session 37): the second dev sets only with dev unseen >=
-56 of 90 and FlexibleRoom >= 31 of 40; they kept 51 and 32, 50 and 30 (docs/agap.md, "A map that forgets more
-slowly"). ``CarDepth``'s and ``CarsMapped``'s: held-out only with >= 33 of the 40 dev episodes of ParkingLot and
-Suburb (both dev sets; the shipped chase 29); they kept 28 and 28 (docs/agap.md, "How the map holds what the scene
-blocks").
+dev sets' FlexibleRoom >= 72 of 80 and unseen >= 89 of 180; it kept 68 and 86. ``SlowFade``'s and ``NoFade``'s
+(session 37): the second dev sets only with dev unseen >= 56 of 90 and FlexibleRoom >= 31 of 40; they kept 51 and
+32, 50 and 30. ``CarDepth``'s and ``CarsMapped``'s: held-out only with >= 33 of the 40 dev episodes of ParkingLot and
+Suburb (both dev sets; the shipped chase 29); they kept 28 and 28. These three: docs/agap.md, "The chase variants side
+by side".
 """
 
 from __future__ import annotations
