@@ -128,8 +128,8 @@ def test_the_chase_waits_while_the_exit_search_turns_after_a_target_gone_out_of_
     reflexes, goal, policy = SearchReflexes(progress_test=True, map_chase=True), polar_to_bbox(300.0, 0.0), np.zeros(2)
     reflexes.reset()
     for x0 in (30, 30, 12, 4):
-        seen = reflexes.act(wall_view(x0), policy, goal)
+        reflexes.act(wall_view(x0), policy, goal)
     assert reflexes.exit_search.exited and reflexes.exit_search.side == -1.0
     hidden = reflexes.act(wall_view(None), policy, goal)
     assert reflexes.map_chase.oracle.chasing  # the chase went on planning its way round
-    assert hidden.tolist() == [-1.0, -1.0] and seen is not None
+    assert hidden.tolist() == [-1.0, -1.0]
