@@ -112,7 +112,7 @@ def test_a_target_behind_a_shelf_is_read_from_its_head_not_from_its_shortened_bo
 
 
 def test_the_chase_waits_while_the_exit_search_turns_after_a_target_gone_out_of_a_side():
-    # The low wall of the test above, the target behind it 2.95 m ahead, then walking left to the image's side (its
+    # The low wall of the second test, the target behind it 2.95 m ahead, then walking left to the image's side (its
     # box's left edge at 4 / 64 = 0.0625, inside the 15 % band) and out: the chase, driving round the wall, would
     # go on (0.6 forward, full left); the exit search backs at full speed turning left, and it acts (session 54).
     from uc_evt_bench.geometry import polar_to_bbox
