@@ -45,7 +45,7 @@ class MaskMap:
 
     ``x``, ``y`` [m] and ``yaw`` [rad, counter-clockwise] are the tracker's pose in the map's frame; cell (i, j)
     covers x in [i·RES, (i+1)·RES). ``camera_height_m`` reads a view as if the floor lay that far below the camera
-    (default the tracker's 1.0 m; set per view by session 35's ``chase_variants.py:Ground``).
+    (default the tracker's 1.0 m; set per view by session 35's ``Ground``, docs/agap.md).
     """
 
     RES = 0.1
@@ -95,7 +95,7 @@ class MaskMap:
             depth = np.where(v > 0, FOCAL * CAMERA_HEIGHT_M / np.maximum(v, 1e-9), np.inf)  # the floor's, [m]
             self._rays = (size, depth, ((np.arange(size) + 0.5) / size - 0.5) / FOCAL)  # right per metre ahead
         _, depth, slope = self._rays
-        if self.camera_height_m != CAMERA_HEIGHT_M:  # feet on lower or higher ground (scripts/chase_variants.py)
+        if self.camera_height_m != CAMERA_HEIGHT_M:  # feet on lower or higher ground (session 35's Ground)
             depth = depth * (self.camera_height_m / CAMERA_HEIGHT_M)
         below = slice(size // 2, size)
         codes = mask[below, :, 1]
