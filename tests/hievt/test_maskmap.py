@@ -34,18 +34,6 @@ def test_a_wall_s_foot_is_an_obstacle_and_the_floor_in_front_of_it_is_free():
     assert column[169] == 8 and column[165] == -2
 
 
-def test_a_view_read_with_the_camera_higher_above_the_floor_puts_the_foot_farther_by_the_same_factor():
-    m = MaskMap()
-    m.camera_height_m = 2.25  # the floor 2.25 m below the camera: every row's depth times 2.25
-    m.observe(_view(slice(30, 56)))  # the foot in row 55: 1.362 m on a level floor, here 3.064 m
-    column = m.score[:, 150]
-    assert column[181] == 4 and column[164] == 0  # 3.064 + 0.05 m ahead: x = 18.114 (level: 16.412)
-    assert (column[172:180] == -1).all()  # the floor seen: rows 63 to 56, 2.286 to 2.939 m ahead
-    assert column[171] == 0 and column[180] == 0
-    m.reset()
-    assert m.camera_height_m == 1.0
-
-
 def test_what_stands_in_the_bottom_row_and_what_hides_the_wall_are_not_mapped():
     m = MaskMap()
     m.observe(_view(slice(40, 64)))  # a wall down to the bottom row: nearer than 1.016 m, depth unknown

@@ -44,8 +44,7 @@ class MaskMap:
     """``reset()`` per episode; each step ``observe(mask)``, then ``moved(action)`` with the action taken.
 
     ``x``, ``y`` [m] and ``yaw`` [rad, counter-clockwise] are the tracker's pose in the map's frame; cell (i, j)
-    covers x in [i·RES, (i+1)·RES). ``camera_height_m`` reads a view as if the floor lay that far below the camera
-    (default the tracker's 1.0 m; set per view by session 35's ``Ground``, docs/agap.md).
+    covers x in [i·RES, (i+1)·RES).
     """
 
     RES = 0.1
@@ -66,7 +65,6 @@ class MaskMap:
         self.cars = np.zeros((self.CELLS, self.CELLS), bool)  # vehicles in the last view
         self.x = self.y = self.CELLS * self.RES / 2
         self.yaw, self.views, self._rays = 0.0, 0, None
-        self.camera_height_m = CAMERA_HEIGHT_M  # above the ground the feet stand on; the shipped chase keeps it
 
     def to_map(self, forward: float, right: float) -> tuple[float, float]:
         """A point ``forward`` ahead and ``right`` to the right of the tracker [m], in the map's frame."""
@@ -95,8 +93,6 @@ class MaskMap:
             depth = np.where(v > 0, FOCAL * CAMERA_HEIGHT_M / np.maximum(v, 1e-9), np.inf)  # the floor's, [m]
             self._rays = (size, depth, ((np.arange(size) + 0.5) / size - 0.5) / FOCAL)  # right per metre ahead
         _, depth, slope = self._rays
-        if self.camera_height_m != CAMERA_HEIGHT_M:  # feet on lower or higher ground (session 35's Ground)
-            depth = depth * (self.camera_height_m / CAMERA_HEIGHT_M)
         below = slice(size // 2, size)
         codes = mask[below, :, 1]
         still_row = lowest_row(IS_STILL[codes], size)
